@@ -1,0 +1,2 @@
+//! Criterion benchmarks of the OWAS hot paths.
+fn main() {}
