@@ -1,0 +1,110 @@
+//! The `owas` program, run as a user runs it.
+
+use std::process::Command;
+
+fn owas(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_owas"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run owas");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn table_prints_the_committed_csv() {
+    let (ok, stdout, _) = owas(&["table"]);
+    assert!(ok);
+    assert_eq!(stdout, include_str!("../data/owas_action_categories.csv"));
+}
+
+#[test]
+fn classify_prints_one_json_object_per_frame() {
+    let (ok, stdout, stderr) = owas(&["classify", "examples/data/lifting.json"]);
+    assert!(ok, "{stderr}");
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 345);
+    assert_eq!(
+        lines[0],
+        r#"{"frame":0,"back":1,"arms":1,"legs":2,"load":2,"code":"1122","ac":1}"#
+    );
+    assert_eq!(
+        lines[120],
+        r#"{"frame":120,"back":2,"arms":1,"legs":4,"load":2,"code":"2142","ac":3}"#
+    );
+    // Dropouts: unknown parts are null, and so are the code and category.
+    let unknown: Vec<&&str> = lines
+        .iter()
+        .filter(|l| l.contains(r#""code":null"#))
+        .collect();
+    assert!(!unknown.is_empty());
+    assert!(unknown.iter().all(|l| l.contains(r#""ac":null"#)));
+}
+
+#[test]
+fn summary_prints_json() {
+    let (ok, stdout, stderr) = owas(&["summary", "examples/data/walking.json"]);
+    assert!(ok, "{stderr}");
+    for key in [
+        "\"frames\": 150",
+        "\"category_share\"",
+        "\"legs_share\"",
+        "\"time_based\"",
+        "\"risk_events\"",
+    ] {
+        assert!(stdout.contains(key), "{key} missing from {stdout}");
+    }
+}
+
+#[test]
+fn config_file_changes_the_thresholds() {
+    let dir = std::env::temp_dir().join(format!("owas-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let config = dir.join("config.json");
+    // Walking needs 10 m/s: never.
+    std::fs::write(&config, r#"{"walking":{"min_pelvis_speed_mps":10.0}}"#).expect("write");
+    let config = config.to_string_lossy().into_owned();
+    let (ok, stdout, stderr) = owas(&[
+        "classify",
+        "examples/data/walking.json",
+        "--config",
+        &config,
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(!stdout.contains(r#""legs":7"#));
+    std::fs::write(dir.join("config.json"), r#"{"smoothing_window":0}"#).expect("write");
+    let (ok, _, stderr) = owas(&["summary", "examples/data/walking.json", "--config", &config]);
+    assert!(!ok);
+    assert!(stderr.contains("smoothing_window"), "{stderr}");
+}
+
+#[test]
+fn malformed_input_exits_non_zero_with_the_problem() {
+    let dir = std::env::temp_dir().join(format!("owas-cli-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let bad = dir.join("bad.json");
+    std::fs::write(
+        &bad,
+        r#"{"layout":"coco17","fps":30.0,"frames":[[[0,0,1]]]}"#,
+    )
+    .expect("write");
+    let (ok, stdout, stderr) = owas(&["classify", &bad.to_string_lossy()]);
+    assert!(!ok);
+    assert!(stdout.is_empty());
+    assert!(
+        stderr.contains("frame 0: layout coco17 needs 17 joints, got 1"),
+        "{stderr}"
+    );
+    let (ok, _, stderr) = owas(&["summary", "does/not/exist.json"]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("cannot open does/not/exist.json"),
+        "{stderr}"
+    );
+    let (ok, _, _) = owas(&["frobnicate"]);
+    assert!(!ok);
+}
