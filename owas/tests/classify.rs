@@ -1,6 +1,6 @@
 //! Posture classification from synthetic skeletons whose codes are known by construction, in
 //! every layout; missing and low-confidence joints.
-#![allow(clippy::indexing_slicing)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
 
 use std::f64::consts::PI;
 

@@ -1,4 +1,5 @@
 //! The `owas` program, run as a user runs it.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
 
 use std::process::Command;
 

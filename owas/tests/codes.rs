@@ -1,4 +1,5 @@
 //! Code types: validation, parsing and display, load boundaries.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
 
 use hrc_owas::{ActionCategory, Arms, Back, BodyPart, Error, Legs, Load, PostureCode};
 

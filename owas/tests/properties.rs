@@ -1,5 +1,6 @@
 //! Invariants, by proptest: categories in 1..=4, more load never lowers the category (table
 //! and score), parse/display round trip, and arbitrary skeletons never panic.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
 
 use proptest::prelude::*;
 

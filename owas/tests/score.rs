@@ -1,4 +1,5 @@
 //! The weighted score: its calibrated defaults and their agreement with the table.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
 
 use hrc_owas::score::{CalibrationGrid, DEFAULT_THRESHOLDS, DEFAULT_WEIGHTS, calibrate};
 use hrc_owas::{ActionCategory, Error, PostureCode, ScoreWeights, WeightedScore};

@@ -1,4 +1,5 @@
 //! The skeleton-session file format: parsing, validation errors, and the shipped examples.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
 #![cfg(feature = "serde")]
 
 use hrc_owas::session::{FrameRecord, SkeletonSession};

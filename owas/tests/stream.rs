@@ -1,4 +1,5 @@
 //! Classification over time: walking, smoothing, sustained risk, the session summary.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
 
 use std::f64::consts::PI;
 

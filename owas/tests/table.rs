@@ -1,5 +1,5 @@
 //! The action-category table against the committed CSV, cell by cell, and the contested cells.
-#![allow(clippy::indexing_slicing, clippy::unwrap_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
 
 use hrc_owas::{ActionCategory, PostureCode, table};
 
@@ -75,4 +75,13 @@ fn more_load_never_lowers_the_category() {
             );
         }
     }
+}
+
+#[test]
+fn a_straight_back_never_exceeds_category_3() {
+    let worst = PostureCode::all()
+        .filter(|c| c.back == hrc_owas::Back::Straight)
+        .map(PostureCode::action_category)
+        .max();
+    assert_eq!(worst, Some(ActionCategory::AsSoonAsPossible));
 }

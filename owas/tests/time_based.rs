@@ -1,5 +1,5 @@
 //! The time-based classification against the committed CSV, and its column boundaries.
-#![allow(clippy::indexing_slicing, clippy::unwrap_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
 
 use hrc_owas::{ActionCategory, Arms, Back, Error, Legs, time_based};
 
