@@ -56,19 +56,30 @@ impl Keypoint {
 
 /// The joints the OWAS classifier uses, independent of the layout.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[allow(missing_docs)] // the names say it all
 pub enum Joint {
+    /// The left shoulder (the subject's own left).
     LeftShoulder,
+    /// The right shoulder (the subject's own right).
     RightShoulder,
+    /// The left elbow (the subject's own left).
     LeftElbow,
+    /// The right elbow (the subject's own right).
     RightElbow,
+    /// The left wrist (the subject's own left).
     LeftWrist,
+    /// The right wrist (the subject's own right).
     RightWrist,
+    /// The left hip (the subject's own left).
     LeftHip,
+    /// The right hip (the subject's own right).
     RightHip,
+    /// The left knee (the subject's own left).
     LeftKnee,
+    /// The right knee (the subject's own right).
     RightKnee,
+    /// The left ankle (the subject's own left).
     LeftAnkle,
+    /// The right ankle (the subject's own right).
     RightAnkle,
 }
 
