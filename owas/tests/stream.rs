@@ -107,38 +107,14 @@ fn median_over_four_samples() -> hrc_owas::Result<()> {
         None,
         None,
     ];
-    let up: Vec<_> = input.iter().map(|&c| upper.push(c)).collect();
-    let lo: Vec<_> = input.iter().map(|&c| lower.push(c)).collect();
-    assert_eq!(
-        up,
-        [
-            Some(NearFuture),
-            Some(NearFuture),
-            Some(NearFuture),
-            Some(NearFuture),
-            Some(Immediately),
-            Some(Immediately),
-            Some(Immediately),
-            Some(Immediately),
-            Some(Immediately),
-            None
-        ]
-    );
-    assert_eq!(
-        lo,
-        [
-            Some(NearFuture),
-            Some(NearFuture),
-            Some(NearFuture),
-            Some(NearFuture),
-            Some(NearFuture),
-            Some(Immediately),
-            Some(Immediately),
-            Some(Immediately),
-            Some(Immediately),
-            None
-        ]
-    );
+    let codes = |v: Vec<Option<ActionCategory>>| -> Vec<u8> {
+        v.into_iter().map(|c| c.map_or(0, |c| c.code())).collect()
+    };
+    let up = codes(input.iter().map(|&c| upper.push(c)).collect());
+    let lo = codes(input.iter().map(|&c| lower.push(c)).collect());
+    // 0 is unknown: the window of four is all unknown at the end.
+    assert_eq!(up, [2, 2, 2, 2, 4, 4, 4, 4, 4, 0]);
+    assert_eq!(lo, [2, 2, 2, 2, 2, 4, 4, 4, 4, 0]);
     assert!(MedianSmoother::new(0, MedianTie::Upper).is_err());
     Ok(())
 }
