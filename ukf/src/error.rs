@@ -1,0 +1,88 @@
+//! The crate's error type.
+
+/// Everything that can go wrong in `hrc-ukf`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A value given to the filter (state, covariance, input, measurement, time step or noise)
+    /// is not finite.
+    #[error("non-finite {what} (element {index})")]
+    NonFinite {
+        /// What held the value: "measurement z", "time step dt_s", ...
+        what: &'static str,
+        /// Index of the first non-finite element.
+        index: usize,
+    },
+    /// A user function returned a non-finite value.
+    #[error("{function} returned a non-finite value at sigma point {sigma} (element {index})")]
+    NonFiniteModelOutput {
+        /// "process function f" or "measurement function h".
+        function: &'static str,
+        /// Index of the sigma point.
+        sigma: usize,
+        /// Index of the first non-finite element.
+        index: usize,
+    },
+    /// A covariance could not be factorised even after eigenvalue repair.
+    #[error("{which} is not positive definite and could not be repaired")]
+    NotPositiveDefinite {
+        /// Which matrix: "covariance for sigma points", "innovation covariance S", ...
+        which: &'static str,
+    },
+    /// A parameter outside its valid range.
+    #[error("invalid parameter {name} = {value}: {reason}")]
+    InvalidParameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// Why it is not valid.
+        reason: &'static str,
+    },
+    /// `update` was called before any `predict`, so there are no sigma points to use.
+    #[error(
+        "update called before predict: filterpy semantics draw the update's sigma points in predict"
+    )]
+    UpdateBeforePredict,
+    /// A sequence whose parts have different lengths.
+    #[error("sequence length mismatch: {what} has {got} entries, expected {expected}")]
+    LengthMismatch {
+        /// Which part.
+        what: &'static str,
+        /// Its length.
+        got: usize,
+        /// The expected length.
+        expected: usize,
+    },
+    /// A malformed replay CSV file.
+    #[error("{path}: row {row}, column {column:?}: {reason}")]
+    Csv {
+        /// The file.
+        path: String,
+        /// 1-based line number (the header is line 1); 0 for the file as a whole.
+        row: usize,
+        /// The column's name, empty if the problem is not one column's.
+        column: String,
+        /// What was wrong.
+        reason: String,
+    },
+}
+
+/// The crate's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// The index of the first non-finite element, if any.
+pub(crate) fn first_non_finite<'a>(values: impl IntoIterator<Item = &'a f64>) -> Option<usize> {
+    values.into_iter().position(|v| !v.is_finite())
+}
+
+/// `Ok` if every value is finite, else [`Error::NonFinite`] naming `what`.
+pub(crate) fn check_finite<'a>(
+    what: &'static str,
+    values: impl IntoIterator<Item = &'a f64>,
+) -> Result<()> {
+    match first_non_finite(values) {
+        Some(index) => Err(Error::NonFinite { what, index }),
+        None => Ok(()),
+    }
+}

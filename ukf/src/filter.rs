@@ -1,0 +1,503 @@
+//! The unscented Kalman filter: predict, update, batch filtering and RTS smoothing.
+//!
+//! # Semantics (filterpy 2.0's `UnscentedKalmanFilter`)
+//!
+//! - `predict(dt, u)`: draw sigma points from `(x, P)`, pass each through `f(x, dt, u)`, take
+//!   the weighted mean and `P = sum_i Wc_i r_i r_i^T + Q` with `r_i = f_i ⊟ x`; then, as
+//!   filterpy does, **re-draw the sigma points from the predicted `(x, P)`**; `update` uses
+//!   those, not the propagated ones. `Q` is added once per predict, not scaled by `dt`.
+//! - `update(z)`: `h` of each sigma point, their mean `z_pred`, `S = sum_i Wc_i dz_i dz_i^T +
+//!   R`, `Pxz = sum_i Wc_i dx_i dz_i^T`, `K = Pxz S^-1`, `x = x ⊞ K (z ⊟ z_pred)`,
+//!   `P = P - K S K^T`. A second `update` without a `predict` reuses the same sigma points,
+//!   as in filterpy.
+//! - With a [`crate::Model`]'s defaults every mean is the plain weighted sum, every residual
+//!   `a - b` and `⊞` is `+`: filterpy's default configuration.
+//!
+//! Where we differ on purpose: the RTS smoother propagates step `k` to `k + 1` with step
+//! `k + 1`'s time step and input and uses the model's residual and add functions (filterpy's
+//! uses `dts[k]`, no input, and plain `+`); `batch_filter` takes per-step inputs and time
+//! steps. Every step checks its inputs and outputs and leaves the state untouched on error.
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::error::{Error, Result, check_finite, first_non_finite};
+use crate::model::ManifoldModel;
+use crate::sigma::{SigmaPoints, SigmaWeights};
+use crate::sqrt::{SqrtConfig, regularised_cholesky};
+
+/// A state estimate: mean and covariance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate<const N: usize, const D: usize> {
+    /// Mean.
+    pub x: SVector<f64, N>,
+    /// Covariance (in the tangent space).
+    pub p: SMatrix<f64, D, D>,
+}
+
+/// One step of a sequence for [`Ukf::batch_filter`] and [`Ukf::rts_smoother`].
+#[derive(Debug)]
+pub struct Step<'a, U: ?Sized, const M: usize> {
+    /// Time since the previous step, seconds.
+    pub dt_s: f64,
+    /// The process input over that interval.
+    pub input: &'a U,
+    /// The measurement at this step, if any (`None`: predict only).
+    pub z: Option<SVector<f64, M>>,
+}
+
+/// Priors and posteriors of every step of a batch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BatchOutput<const N: usize, const D: usize> {
+    /// The predicted estimate of each step.
+    pub priors: Vec<Estimate<N, D>>,
+    /// The estimate after each step's update (the prior where there was no measurement).
+    pub posteriors: Vec<Estimate<N, D>>,
+}
+
+/// Sigma points and safeguards of a filter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UkfConfig {
+    /// The sigma-point set.
+    pub points: SigmaPoints,
+    /// The square-root safeguards.
+    pub sqrt: SqrtConfig,
+}
+
+impl Default for UkfConfig {
+    /// Merwe points with alpha = 1e-3, beta = 2, kappa = 0 and the `+ 1e-8 I` regulariser
+    /// (the paper's configuration).
+    fn default() -> Self {
+        Self {
+            points: SigmaPoints::PAPER,
+            sqrt: SqrtConfig::PAPER,
+        }
+    }
+}
+
+/// An unscented Kalman filter with state dimension `N` (tangent `D`) and measurement
+/// dimension `M` (tangent `E`); for models in ordinary vector spaces `D = N` and `E = M`
+/// (see [`crate::EuclideanUkf`]).
+///
+/// Every buffer is allocated in [`Ukf::new`]; `predict` and `update` allocate nothing.
+#[derive(Debug, Clone)]
+pub struct Ukf<F, const N: usize, const D: usize, const M: usize, const E: usize>
+where
+    F: ManifoldModel<N, D, M, E>,
+{
+    model: F,
+    config: UkfConfig,
+    weights: SigmaWeights<D>,
+    x: SVector<f64, N>,
+    p: SMatrix<f64, D, D>,
+    q: SMatrix<f64, D, D>,
+    r: SMatrix<f64, E, E>,
+    sigmas: Vec<SVector<f64, N>>,
+    sigmas_h: Vec<SVector<f64, M>>,
+    dx: Vec<SVector<f64, D>>,
+    dz: Vec<SVector<f64, E>>,
+    sigmas_ready: bool,
+    repairs: u64,
+    innovation: SVector<f64, E>,
+    innovation_cov: SMatrix<f64, E, E>,
+    gain: SMatrix<f64, D, E>,
+}
+
+impl<F, const N: usize, const D: usize, const M: usize, const E: usize> Ukf<F, N, D, M, E>
+where
+    F: ManifoldModel<N, D, M, E>,
+{
+    /// A filter starting at `(x0, p0)` with process noise `q` and measurement noise `r`.
+    pub fn new(
+        model: F,
+        x0: SVector<f64, N>,
+        p0: SMatrix<f64, D, D>,
+        q: SMatrix<f64, D, D>,
+        r: SMatrix<f64, E, E>,
+        config: UkfConfig,
+    ) -> Result<Self> {
+        config.sqrt.validate()?;
+        check_finite("initial state x0", x0.iter())?;
+        check_finite("initial covariance P0", p0.iter())?;
+        check_finite("process noise Q", q.iter())?;
+        check_finite("measurement noise R", r.iter())?;
+        let weights = SigmaWeights::new(config.points)?;
+        let count = config.points.count(D);
+        Ok(Self {
+            model,
+            config,
+            weights,
+            x: x0,
+            p: p0,
+            q,
+            r,
+            sigmas: Vec::with_capacity(count),
+            sigmas_h: vec![SVector::zeros(); count],
+            dx: vec![SVector::zeros(); count],
+            dz: vec![SVector::zeros(); count],
+            sigmas_ready: false,
+            repairs: 0,
+            innovation: SVector::zeros(),
+            innovation_cov: SMatrix::zeros(),
+            gain: SMatrix::zeros(),
+        })
+    }
+
+    /// The state mean.
+    pub const fn x(&self) -> &SVector<f64, N> {
+        &self.x
+    }
+    /// The state covariance.
+    pub const fn p(&self) -> &SMatrix<f64, D, D> {
+        &self.p
+    }
+    /// The estimate `(x, P)`.
+    pub fn estimate(&self) -> Estimate<N, D> {
+        Estimate {
+            x: self.x,
+            p: self.p,
+        }
+    }
+    /// Replaces the state and its covariance (and forgets the sigma points).
+    pub fn set_state(&mut self, x: SVector<f64, N>, p: SMatrix<f64, D, D>) -> Result<()> {
+        check_finite("state x", x.iter())?;
+        check_finite("covariance P", p.iter())?;
+        self.x = x;
+        self.p = p;
+        self.sigmas_ready = false;
+        Ok(())
+    }
+    /// The default process noise.
+    pub const fn q(&self) -> &SMatrix<f64, D, D> {
+        &self.q
+    }
+    /// The default measurement noise.
+    pub const fn r(&self) -> &SMatrix<f64, E, E> {
+        &self.r
+    }
+    /// The model.
+    pub const fn model(&self) -> &F {
+        &self.model
+    }
+    /// The configuration.
+    pub const fn config(&self) -> &UkfConfig {
+        &self.config
+    }
+    /// The sigma-point weights.
+    pub const fn weights(&self) -> &SigmaWeights<D> {
+        &self.weights
+    }
+    /// The current sigma points (after `predict`: drawn from the predicted estimate).
+    pub fn sigma_points(&self) -> &[SVector<f64, N>] {
+        &self.sigmas
+    }
+    /// How many times a square root needed the eigenvalue repair.
+    pub const fn repairs(&self) -> u64 {
+        self.repairs
+    }
+    /// The last update's innovation `z ⊟ z_pred`.
+    pub const fn innovation(&self) -> &SVector<f64, E> {
+        &self.innovation
+    }
+    /// The last update's innovation covariance `S`.
+    pub const fn innovation_covariance(&self) -> &SMatrix<f64, E, E> {
+        &self.innovation_cov
+    }
+    /// The last update's gain `K`.
+    pub const fn gain(&self) -> &SMatrix<f64, D, E> {
+        &self.gain
+    }
+
+    /// Draws the sigma points of `(x, p)` into `out`.
+    fn draw(
+        model: &F,
+        weights: &SigmaWeights<D>,
+        sqrt: &SqrtConfig,
+        x: &SVector<f64, N>,
+        p: &SMatrix<f64, D, D>,
+        repairs: &mut u64,
+        out: &mut Vec<SVector<f64, N>>,
+    ) -> Result<()> {
+        let mut repaired = false;
+        let l = regularised_cholesky(
+            &(p * weights.scale),
+            sqrt,
+            "covariance for sigma points",
+            &mut repaired,
+        )?;
+        *repairs += u64::from(repaired);
+        out.clear();
+        if weights.simplex_offsets.is_empty() {
+            out.push(*x);
+            for k in 0..D {
+                out.push(model.state_add(x, &l.column(k).into_owned()));
+            }
+            for k in 0..D {
+                out.push(model.state_add(x, &(-l.column(k))));
+            }
+        } else {
+            for u in &weights.simplex_offsets {
+                out.push(model.state_add(x, &(l * u)));
+            }
+        }
+        Ok(())
+    }
+
+    /// Predicts over `dt_s` with input `u` and the default `Q`.
+    pub fn predict(&mut self, dt_s: f64, u: &F::Input) -> Result<()> {
+        self.predict_with(dt_s, u, None)
+    }
+
+    /// Predicts with an optional per-call process noise (replacing the default for this call).
+    pub fn predict_with(
+        &mut self,
+        dt_s: f64,
+        u: &F::Input,
+        q: Option<&SMatrix<f64, D, D>>,
+    ) -> Result<()> {
+        check_finite("time step dt_s", [dt_s].iter())?;
+        let q = match q {
+            Some(q) => {
+                check_finite("process noise Q", q.iter())?;
+                *q
+            }
+            None => self.q,
+        };
+        let mut repairs = self.repairs;
+        Self::draw(
+            &self.model,
+            &self.weights,
+            &self.config.sqrt,
+            &self.x,
+            &self.p,
+            &mut repairs,
+            &mut self.sigmas,
+        )?;
+        for (i, s) in self.sigmas.iter_mut().enumerate() {
+            *s = self.model.process(s, dt_s, u);
+            if let Some(index) = first_non_finite(s.iter()) {
+                self.sigmas_ready = false;
+                return Err(Error::NonFiniteModelOutput {
+                    function: "process function f",
+                    sigma: i,
+                    index,
+                });
+            }
+        }
+        let mut x = self.model.state_mean(&self.sigmas, &self.weights.wm);
+        for (d, s) in self.dx.iter_mut().zip(&self.sigmas) {
+            *d = self.model.state_residual(s, &x);
+        }
+        let p = weighted_outer(&self.dx, &self.dx, &self.weights.wc) + q;
+        self.model.normalise_prior(&mut x);
+        if first_non_finite(x.iter().chain(p.iter())).is_some() {
+            self.sigmas_ready = false;
+            return Err(Error::NonFinite {
+                what: "predicted estimate",
+                index: 0,
+            });
+        }
+        Self::draw(
+            &self.model,
+            &self.weights,
+            &self.config.sqrt,
+            &x,
+            &p,
+            &mut repairs,
+            &mut self.sigmas,
+        )?;
+        self.x = x;
+        self.p = p;
+        self.repairs = repairs;
+        self.sigmas_ready = true;
+        Ok(())
+    }
+
+    /// Updates with measurement `z` and the default `R`.
+    pub fn update(&mut self, z: &SVector<f64, M>) -> Result<()> {
+        self.update_with(z, None)
+    }
+
+    /// Updates with an optional per-call measurement noise.
+    pub fn update_with(
+        &mut self,
+        z: &SVector<f64, M>,
+        r: Option<&SMatrix<f64, E, E>>,
+    ) -> Result<()> {
+        if !self.sigmas_ready {
+            return Err(Error::UpdateBeforePredict);
+        }
+        check_finite("measurement z", z.iter())?;
+        let r = match r {
+            Some(r) => {
+                check_finite("measurement noise R", r.iter())?;
+                *r
+            }
+            None => self.r,
+        };
+        for (i, (h, s)) in self.sigmas_h.iter_mut().zip(&self.sigmas).enumerate() {
+            *h = self.model.measure(s);
+            if let Some(index) = first_non_finite(h.iter()) {
+                return Err(Error::NonFiniteModelOutput {
+                    function: "measurement function h",
+                    sigma: i,
+                    index,
+                });
+            }
+        }
+        let zp = self
+            .model
+            .measurement_mean(&self.sigmas_h, &self.weights.wm);
+        for (d, h) in self.dz.iter_mut().zip(&self.sigmas_h) {
+            *d = self.model.measurement_residual(h, &zp);
+        }
+        let s = weighted_outer(&self.dz, &self.dz, &self.weights.wc) + r;
+        for (d, sx) in self.dx.iter_mut().zip(&self.sigmas) {
+            *d = self.model.state_residual(sx, &self.x);
+        }
+        let pxz = weighted_outer(&self.dx, &self.dz, &self.weights.wc);
+        let s_inv = invert_spd(&s).ok_or(Error::NotPositiveDefinite {
+            which: "innovation covariance S",
+        })?;
+        let k = pxz * s_inv;
+        let y = self.model.measurement_residual(z, &zp);
+        let x = self.model.state_add(&self.x, &(k * y));
+        let p = self.p - k * s * k.transpose();
+        if first_non_finite(x.iter().chain(p.iter())).is_some() {
+            return Err(Error::NonFinite {
+                what: "updated estimate",
+                index: 0,
+            });
+        }
+        self.x = x;
+        self.p = p;
+        self.innovation = y;
+        self.innovation_cov = s;
+        self.gain = k;
+        Ok(())
+    }
+
+    /// Filters a whole sequence from the current state: for each step, predict with its
+    /// `dt_s` and input, then update with its measurement if it has one.
+    pub fn batch_filter<'a, I>(&mut self, steps: I) -> Result<BatchOutput<N, D>>
+    where
+        I: IntoIterator<Item = Step<'a, F::Input, M>>,
+        F::Input: 'a,
+    {
+        let steps = steps.into_iter();
+        let mut out = BatchOutput {
+            priors: Vec::with_capacity(steps.size_hint().0),
+            posteriors: Vec::with_capacity(steps.size_hint().0),
+        };
+        for step in steps {
+            self.predict(step.dt_s, step.input)?;
+            out.priors.push(self.estimate());
+            if let Some(z) = &step.z {
+                self.update(z)?;
+            }
+            out.posteriors.push(self.estimate());
+        }
+        Ok(out)
+    }
+
+    /// The unscented Rauch-Tung-Striebel smoother (Särkkä 2008) over filtered `posteriors`;
+    /// `steps[k]` is the step that led to `posteriors[k]` (its `dt_s` and input are used to
+    /// propagate `k - 1` to `k`; measurements are ignored). Uses the model's mean, residual
+    /// and add functions and the default `Q`.
+    pub fn rts_smoother(
+        &self,
+        posteriors: &[Estimate<N, D>],
+        steps: &[Step<'_, F::Input, M>],
+    ) -> Result<Vec<Estimate<N, D>>> {
+        if steps.len() != posteriors.len() {
+            return Err(Error::LengthMismatch {
+                what: "steps",
+                got: steps.len(),
+                expected: posteriors.len(),
+            });
+        }
+        let count = self.config.points.count(D);
+        let mut smoothed = posteriors.to_vec();
+        let mut sigmas = Vec::with_capacity(count);
+        let mut propagated = Vec::with_capacity(count);
+        let mut dx_f = vec![SVector::<f64, D>::zeros(); count];
+        let mut dx_s = vec![SVector::<f64, D>::zeros(); count];
+        let mut repairs = 0;
+        for k in (0..posteriors.len().saturating_sub(1)).rev() {
+            let (Some(filtered), Some(next_step)) = (posteriors.get(k), steps.get(k + 1)) else {
+                continue;
+            };
+            let next = smoothed.get(k + 1).copied().unwrap_or(*filtered);
+            Self::draw(
+                &self.model,
+                &self.weights,
+                &self.config.sqrt,
+                &filtered.x,
+                &filtered.p,
+                &mut repairs,
+                &mut sigmas,
+            )?;
+            propagated.clear();
+            for (i, s) in sigmas.iter().enumerate() {
+                let f = self.model.process(s, next_step.dt_s, next_step.input);
+                if let Some(index) = first_non_finite(f.iter()) {
+                    return Err(Error::NonFiniteModelOutput {
+                        function: "process function f",
+                        sigma: i,
+                        index,
+                    });
+                }
+                propagated.push(f);
+            }
+            let xb = self.model.state_mean(&propagated, &self.weights.wm);
+            for (d, f) in dx_f.iter_mut().zip(&propagated) {
+                *d = self.model.state_residual(f, &xb);
+            }
+            for (d, s) in dx_s.iter_mut().zip(&sigmas) {
+                *d = self.model.state_residual(s, &filtered.x);
+            }
+            let pb = weighted_outer(&dx_f, &dx_f, &self.weights.wc) + self.q;
+            let c = weighted_outer(&dx_s, &dx_f, &self.weights.wc);
+            let pb_inv = invert_spd(&pb).ok_or(Error::NotPositiveDefinite {
+                which: "smoother predicted covariance",
+            })?;
+            let g = c * pb_inv;
+            let x = self
+                .model
+                .state_add(&filtered.x, &(g * self.model.state_residual(&next.x, &xb)));
+            let p = filtered.p + g * (next.p - pb) * g.transpose();
+            if first_non_finite(x.iter().chain(p.iter())).is_some() {
+                return Err(Error::NonFinite {
+                    what: "smoothed estimate",
+                    index: k,
+                });
+            }
+            if let Some(slot) = smoothed.get_mut(k) {
+                *slot = Estimate { x, p };
+            }
+        }
+        Ok(smoothed)
+    }
+}
+
+/// `sum_i w_i a_i b_i^T`.
+#[inline]
+fn weighted_outer<const R: usize, const C: usize>(
+    a: &[SVector<f64, R>],
+    b: &[SVector<f64, C>],
+    w: &[f64],
+) -> SMatrix<f64, R, C> {
+    let mut m = SMatrix::<f64, R, C>::zeros();
+    for ((ai, bi), &wi) in a.iter().zip(b).zip(w) {
+        m.ger(wi, ai, bi, 1.0);
+    }
+    m
+}
+
+/// The inverse of a symmetric positive-definite matrix by Cholesky, falling back to LU for a
+/// matrix that is invertible but not numerically SPD.
+fn invert_spd<const K: usize>(s: &SMatrix<f64, K, K>) -> Option<SMatrix<f64, K, K>> {
+    s.cholesky()
+        .map(|c| c.inverse())
+        .or_else(|| s.try_inverse())
+        .filter(|m| m.iter().all(|v| v.is_finite()))
+}

@@ -1,0 +1,87 @@
+//! The matrix square root behind the sigma points: symmetrisation, a regulariser, and
+//! positive-definiteness repair by eigendecomposition.
+
+use nalgebra::{DMatrix, SMatrix, SymmetricEigen};
+
+use crate::error::{Error, Result};
+
+/// How the matrix whose square root draws the sigma points (filterpy: `sqrt((n + lambda) P)`)
+/// is made safe.
+///
+/// The matrix is symmetrised, `jitter * I` is added, and its Cholesky factor is taken; if that
+/// fails, it is rebuilt from its eigendecomposition with every eigenvalue clipped at
+/// `eigen_floor`, and factorised again (a *repair*, counted by the filter). The filter's stored
+/// covariance is never modified.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SqrtConfig {
+    /// Added to the diagonal before factorising; 0 disables it.
+    pub jitter: f64,
+    /// Smallest eigenvalue kept by a repair; must be > 0.
+    pub eigen_floor: f64,
+}
+
+impl SqrtConfig {
+    /// The paper's regulariser: `+ 1e-8 I`, eigenvalues clipped at 1e-8.
+    pub const PAPER: Self = Self {
+        jitter: 1e-8,
+        eigen_floor: 1e-8,
+    };
+    /// No jitter; repair only when the factorisation fails (eigenvalues clipped at 1e-12).
+    pub const PLAIN: Self = Self {
+        jitter: 0.0,
+        eigen_floor: 1e-12,
+    };
+
+    pub(crate) fn validate(&self) -> Result<()> {
+        if !(self.jitter.is_finite() && self.jitter >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "jitter",
+                value: self.jitter,
+                reason: "must be finite and >= 0",
+            });
+        }
+        if !(self.eigen_floor.is_finite() && self.eigen_floor > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "eigen_floor",
+                value: self.eigen_floor,
+                reason: "must be finite and > 0",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The lower Cholesky factor of `m` made safe as [`SqrtConfig`] says; `repaired` is set when
+/// the eigenvalue repair was needed.
+pub(crate) fn regularised_cholesky<const D: usize>(
+    m: &SMatrix<f64, D, D>,
+    config: &SqrtConfig,
+    which: &'static str,
+    repaired: &mut bool,
+) -> Result<SMatrix<f64, D, D>> {
+    if m.iter().any(|v| !v.is_finite()) {
+        return Err(Error::NotPositiveDefinite { which });
+    }
+    let mut a = (m + m.transpose()) * 0.5;
+    for i in 0..D {
+        if let Some(v) = a.get_mut((i, i)) {
+            *v += config.jitter;
+        }
+    }
+    if let Some(chol) = a.cholesky() {
+        return Ok(chol.unpack());
+    }
+    *repaired = true;
+    // The repair path is rare and may allocate: nalgebra's eigensolver needs a dimension it
+    // can subtract from, which a generic const size does not give.
+    let eigen = SymmetricEigen::new(DMatrix::from_iterator(D, D, a.iter().copied()));
+    let clipped = eigen.eigenvalues.map(|v| v.max(config.eigen_floor));
+    let rebuilt =
+        &eigen.eigenvectors * DMatrix::from_diagonal(&clipped) * eigen.eigenvectors.transpose();
+    let rebuilt = SMatrix::<f64, D, D>::from_iterator(rebuilt.iter().copied());
+    let rebuilt = (rebuilt + rebuilt.transpose()) * 0.5;
+    rebuilt
+        .cholesky()
+        .map(|c| c.unpack())
+        .ok_or(Error::NotPositiveDefinite { which })
+}
