@@ -17,4 +17,5 @@ pub use sqrt::SqrtConfig;
 pub type EuclideanUkf<F, const N: usize, const M: usize> = Ukf<F, N, N, M, M>;
 pub mod quat;
 pub mod replay;
+pub mod scenario;
 pub mod tracker;

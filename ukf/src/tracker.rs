@@ -62,6 +62,28 @@ pub struct BodyEstimate {
     pub angular_velocity_radps: Option<[f64; 3]>,
 }
 
+/// Noise parameters of the paper models (each a multiple of the identity).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PaperParams {
+    /// Process noise: Q = q I (added once per predict).
+    pub q: f64,
+    /// Measurement noise: R = r I.
+    pub r: f64,
+    /// Initial covariance: P0 = p0 I.
+    pub p0: f64,
+}
+
+impl Default for PaperParams {
+    /// The paper's values: Q = 100 I, R = 0.01 I, P0 = 0.01 I.
+    fn default() -> Self {
+        Self {
+            q: PAPER_Q,
+            r: PAPER_R,
+            p0: PAPER_P0,
+        }
+    }
+}
+
 /// Which tracker model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TrackerModel {
@@ -480,7 +502,27 @@ impl Tracker {
         layout: Layout,
         initial: &[BodyPose; BODIES],
     ) -> Result<Self> {
+        Self::paper(model, layout, initial, PaperParams::default())
+    }
+
+    /// A tracker with chosen paper-model noise (the quaternion model uses its defaults; see
+    /// [`Tracker::quaternion`]).
+    pub fn paper(
+        model: TrackerModel,
+        layout: Layout,
+        initial: &[BodyPose; BODIES],
+        params: PaperParams,
+    ) -> Result<Self> {
         check_poses(initial)?;
+        for (name, value) in [("q", params.q), ("r", params.r), ("p0", params.p0)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(Error::InvalidParameter {
+                    name,
+                    value,
+                    reason: "must be finite and > 0",
+                });
+            }
+        }
         let normalise = model == TrackerModel::PaperNormalised;
         let filters = match (model, layout) {
             (TrackerModel::Quaternion, _) => {
@@ -498,9 +540,9 @@ impl Tracker {
                 Filters::PaperJoint(Box::new(Ukf::new(
                     PaperModel { normalise },
                     x0,
-                    SMatrix::identity() * PAPER_P0,
-                    SMatrix::identity() * PAPER_Q,
-                    SMatrix::identity() * PAPER_R,
+                    SMatrix::identity() * params.p0,
+                    SMatrix::identity() * params.q,
+                    SMatrix::identity() * params.r,
                     config,
                 )?))
             }
@@ -519,9 +561,9 @@ impl Tracker {
                     Ukf::new(
                         PaperBodyModel { normalise },
                         SVector::from(paper_initial(pose)),
-                        SMatrix::identity() * PAPER_P0,
-                        SMatrix::identity() * PAPER_Q,
-                        SMatrix::identity() * PAPER_R,
+                        SMatrix::identity() * params.p0,
+                        SMatrix::identity() * params.q,
+                        SMatrix::identity() * params.r,
                         config,
                     )
                 };
