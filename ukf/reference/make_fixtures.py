@@ -9,6 +9,7 @@ Writes, under ukf/tests/fixtures/:
                                paper model, in ukf-replay's output format
   paper_normalised_filterpy.csv  the same for the paper-normalised variant
   tight_q_filterpy.csv, tight_q_normalised_filterpy.csv  both variants with Q = 1e-4 I
+  sigma_points.csv             filterpy's Merwe, Julier and simplex points and weights (n = 4)
 
 filterpy is configured as the paper describes: 30 states (parcel, left hand, right hand; each
 p, v, q (w, x, y, z)), 21 measurements, fx: p' = p + v dt, v' = v, q' = q + 0.5 dt q x [0, w],
@@ -25,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import scipy.linalg
-from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
+from filterpy.kalman import JulierSigmaPoints, MerweScaledSigmaPoints, SimplexSigmaPoints, UnscentedKalmanFilter
 
 BODIES = ["parcel", "lhand", "rhand"]
 DT = 1.0 / 30.0
@@ -147,8 +148,27 @@ def write_output(path, results):
             f.write(",".join([str(k)] + [f"{v:.17g}" for v in x] + [f"{v:.17g}" for v in p]) + "\n")
 
 
+def sigma_fixture():
+    """filterpy's points and weights of each set for one x and P (n = 4): set, kind, index, values."""
+    x = np.array([1.0, -2.0, 0.5, 3.0])
+    a = np.array([[2.0, 0.3, 0.0, 0.1], [0.3, 1.0, 0.2, 0.0], [0.0, 0.2, 0.5, 0.05], [0.1, 0.0, 0.05, 0.8]])
+    sets = {
+        "merwe": MerweScaledSigmaPoints(4, alpha=0.1, beta=2.0, kappa=1.0),
+        "julier": JulierSigmaPoints(4, kappa=2.0),
+        "simplex": SimplexSigmaPoints(4),
+    }
+    lines = []
+    for name, points in sets.items():
+        for i, s in enumerate(points.sigma_points(x, a)):
+            lines.append(",".join([name, "sigma", str(i)] + [f"{v:.17g}" for v in s]))
+        lines.append(",".join([name, "wm", "0"] + [f"{v:.17g}" for v in points.Wm]))
+        lines.append(",".join([name, "wc", "0"] + [f"{v:.17g}" for v in points.Wc]))
+    (OUT / "sigma_points.csv").write_text("\n".join(lines) + "\n")
+
+
 def main():
     OUT.mkdir(parents=True, exist_ok=True)
+    sigma_fixture()
     rows = scenario()
     header = list(rows[0].keys())
     with open(OUT / "scenario.csv", "w") as f:

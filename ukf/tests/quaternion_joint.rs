@@ -1,0 +1,151 @@
+//! The quaternion tracker's three per-body filters against one joint 39-state filter of the
+//! same three bodies: the bodies are independent, so splitting the filter changes nothing but
+//! the sigma-point spread (alpha^2 n), whose effect is of higher order.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
+
+use hrc_ukf::scenario::{self, Corruption, rotation_error_rad};
+use hrc_ukf::tracker::{PAPER_DT_S, QuaternionBodyModel, QuaternionParams, Tracker};
+use hrc_ukf::{ManifoldModel, Ukf, UkfConfig};
+use nalgebra::{SMatrix, SVector};
+
+/// Three independent quaternion bodies as one model.
+struct Joint;
+
+fn part<const K: usize, const B: usize>(v: &SVector<f64, K>, b: usize) -> SVector<f64, B> {
+    SVector::<f64, B>::from_iterator(v.iter().skip(b * B).take(B).copied())
+}
+
+fn join<const K: usize, const B: usize>(parts: [SVector<f64, B>; 3]) -> SVector<f64, K> {
+    SVector::<f64, K>::from_iterator(parts.iter().flat_map(|p| p.iter().copied()))
+}
+
+impl ManifoldModel<39, 36, 21, 18> for Joint {
+    type Input = ();
+    fn process(&self, x: &SVector<f64, 39>, dt: f64, _u: &()) -> SVector<f64, 39> {
+        join([0, 1, 2].map(|b| QuaternionBodyModel.process(&part::<39, 13>(x, b), dt, &())))
+    }
+    fn measure(&self, x: &SVector<f64, 39>) -> SVector<f64, 21> {
+        join([0, 1, 2].map(|b| QuaternionBodyModel.measure(&part::<39, 13>(x, b))))
+    }
+    fn state_mean(&self, sigmas: &[SVector<f64, 39>], wm: &[f64]) -> SVector<f64, 39> {
+        join([0, 1, 2].map(|b| {
+            let parts: Vec<SVector<f64, 13>> =
+                sigmas.iter().map(|s| part::<39, 13>(s, b)).collect();
+            QuaternionBodyModel.state_mean(&parts, wm)
+        }))
+    }
+    fn measurement_mean(&self, sigmas: &[SVector<f64, 21>], wm: &[f64]) -> SVector<f64, 21> {
+        join([0, 1, 2].map(|b| {
+            let parts: Vec<SVector<f64, 7>> = sigmas.iter().map(|s| part::<21, 7>(s, b)).collect();
+            QuaternionBodyModel.measurement_mean(&parts, wm)
+        }))
+    }
+    fn state_residual(&self, a: &SVector<f64, 39>, b: &SVector<f64, 39>) -> SVector<f64, 36> {
+        join([0, 1, 2].map(|i| {
+            QuaternionBodyModel.state_residual(&part::<39, 13>(a, i), &part::<39, 13>(b, i))
+        }))
+    }
+    fn measurement_residual(&self, a: &SVector<f64, 21>, b: &SVector<f64, 21>) -> SVector<f64, 18> {
+        join([0, 1, 2].map(|i| {
+            QuaternionBodyModel.measurement_residual(&part::<21, 7>(a, i), &part::<21, 7>(b, i))
+        }))
+    }
+    fn state_add(&self, x: &SVector<f64, 39>, dx: &SVector<f64, 36>) -> SVector<f64, 39> {
+        join(
+            [0, 1, 2].map(|i| {
+                QuaternionBodyModel.state_add(&part::<39, 13>(x, i), &part::<36, 12>(dx, i))
+            }),
+        )
+    }
+}
+
+fn block_diag<const K: usize, const B: usize>(m: &SMatrix<f64, B, B>) -> SMatrix<f64, K, K> {
+    let mut out = SMatrix::<f64, K, K>::zeros();
+    for b in 0..K / B {
+        out.fixed_view_mut::<B, B>(b * B, b * B).copy_from(m);
+    }
+    out
+}
+
+#[test]
+fn per_body_filters_match_the_joint_filter() {
+    let s = scenario::lifting(
+        150,
+        5,
+        Corruption {
+            position_noise_m: 0.005,
+            orientation_noise_rad: 0.01,
+            flip_period: 0,
+        },
+    );
+    let params = QuaternionParams::default();
+    let mut tracker = Tracker::quaternion(&s.rows[0].z, params).unwrap();
+
+    // The joint filter, built from the same per-body pieces.
+    let p_var = params.position_noise_m.powi(2);
+    let r_var = params.orientation_noise_rad.powi(2);
+    let p0_body = SMatrix::<f64, 12, 12>::from_diagonal(&SVector::<f64, 12>::from_iterator(
+        [p_var; 3]
+            .into_iter()
+            .chain([params.initial_velocity_std_mps.powi(2); 3])
+            .chain([r_var; 3])
+            .chain([params.initial_angular_velocity_std_radps.powi(2); 3]),
+    ));
+    let r_body = SMatrix::<f64, 6, 6>::from_diagonal(&SVector::<f64, 6>::from([
+        p_var, p_var, p_var, r_var, r_var, r_var,
+    ]));
+    let x0 = join::<39, 13>([0, 1, 2].map(|b| {
+        let z = s.rows[0].z[b];
+        let [px, py, pz] = z.position_m;
+        let q = hrc_ukf::quat::normalise(&z.orientation);
+        SVector::<f64, 13>::from([
+            px, py, pz, 0.0, 0.0, 0.0, q[0], q[1], q[2], q[3], 0.0, 0.0, 0.0,
+        ])
+    }));
+    let config = UkfConfig {
+        points: params.points,
+        sqrt: params.sqrt,
+    };
+    let mut joint: Ukf<Joint, 39, 36, 21, 18> = Ukf::new(
+        Joint,
+        x0,
+        block_diag(&p0_body),
+        block_diag(&params.process_noise(PAPER_DT_S)),
+        block_diag(&r_body),
+        config,
+    )
+    .unwrap();
+
+    let mut worst = (0.0f64, 0.0f64);
+    for row in &s.rows[1..] {
+        tracker.step(PAPER_DT_S, &row.omega_radps, &row.z).unwrap();
+        let z = join::<21, 7>([0, 1, 2].map(|b| {
+            let p = row.z[b];
+            SVector::<f64, 7>::from([
+                p.position_m[0],
+                p.position_m[1],
+                p.position_m[2],
+                p.orientation[0],
+                p.orientation[1],
+                p.orientation[2],
+                p.orientation[3],
+            ])
+        }));
+        joint.predict(PAPER_DT_S, &()).unwrap();
+        joint.update(&z).unwrap();
+        for (b, body) in tracker.bodies().iter().enumerate() {
+            let xj = part::<39, 13>(joint.x(), b);
+            let dp = (0..3)
+                .map(|i| (body.position_m[i] - xj[i]).abs())
+                .fold(0.0, f64::max);
+            let dq = rotation_error_rad(&body.orientation, &[xj[6], xj[7], xj[8], xj[9]]);
+            worst = (worst.0.max(dp), worst.1.max(dq));
+        }
+    }
+    eprintln!(
+        "per body vs joint: worst position difference {:e} m, rotation {:e} rad",
+        worst.0, worst.1
+    );
+    // Rounding under the +-1e6 Merwe weights, as in the filterpy comparison.
+    assert!(worst.0 < 1e-7 && worst.1 < 1e-7, "{worst:?}");
+}
