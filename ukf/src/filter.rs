@@ -93,8 +93,8 @@ where
     r: SMatrix<f64, E, E>,
     sigmas: Vec<SVector<f64, N>>,
     sigmas_h: Vec<SVector<f64, M>>,
-    dx: Vec<SVector<f64, D>>,
-    dz: Vec<SVector<f64, E>>,
+    dx: Residuals<D>,
+    dz: Residuals<E>,
     sigmas_ready: bool,
     repairs: u64,
     innovation: SVector<f64, E>,
@@ -132,8 +132,8 @@ where
             r,
             sigmas: Vec::with_capacity(count),
             sigmas_h: vec![SVector::zeros(); count],
-            dx: vec![SVector::zeros(); count],
-            dz: vec![SVector::zeros(); count],
+            dx: Residuals::new(count),
+            dz: Residuals::new(count),
             sigmas_ready: false,
             repairs: 0,
             innovation: SVector::zeros(),
@@ -284,10 +284,10 @@ where
             }
         }
         let mut x = self.model.state_mean(&self.sigmas, &self.weights.wm);
-        for (d, s) in self.dx.iter_mut().zip(&self.sigmas) {
-            *d = self.model.state_residual(s, &x);
+        for (i, (s, &w)) in self.sigmas.iter().zip(&self.weights.wc).enumerate() {
+            self.dx.set(i, &self.model.state_residual(s, &x), w);
         }
-        let p = weighted_outer(&self.dx, &self.dx, &self.weights.wc) + q;
+        let p = self.dx.covariance_with(&self.dx) + q;
         self.model.normalise_prior(&mut x);
         if first_non_finite(x.iter().chain(p.iter())).is_some() {
             self.sigmas_ready = false;
@@ -347,21 +347,21 @@ where
         let zp = self
             .model
             .measurement_mean(&self.sigmas_h, &self.weights.wm);
-        for (d, h) in self.dz.iter_mut().zip(&self.sigmas_h) {
-            *d = self.model.measurement_residual(h, &zp);
+        for (i, (h, &w)) in self.sigmas_h.iter().zip(&self.weights.wc).enumerate() {
+            self.dz.set(i, &self.model.measurement_residual(h, &zp), w);
         }
-        let s = weighted_outer(&self.dz, &self.dz, &self.weights.wc) + r;
-        for (d, sx) in self.dx.iter_mut().zip(&self.sigmas) {
-            *d = self.model.state_residual(sx, &self.x);
+        let s = self.dz.covariance_with(&self.dz) + r;
+        for (i, (sx, &w)) in self.sigmas.iter().zip(&self.weights.wc).enumerate() {
+            self.dx.set(i, &self.model.state_residual(sx, &self.x), w);
         }
-        let pxz = weighted_outer(&self.dx, &self.dz, &self.weights.wc);
-        let s_inv = invert_spd(&s).ok_or(Error::NotPositiveDefinite {
+        let pxz = self.dx.covariance_with(&self.dz);
+        // K = Pxz S^-1, solved as S K^T = Pxz^T; then K S K^T = Pxz K^T.
+        let k = solve_gain(&s, &pxz).ok_or(Error::NotPositiveDefinite {
             which: "innovation covariance S",
         })?;
-        let k = pxz * s_inv;
         let y = self.model.measurement_residual(z, &zp);
         let x = self.model.state_add(&self.x, &(k * y));
-        let p = self.p - k * s * k.transpose();
+        let p = self.p - pxz * k.transpose();
         if first_non_finite(x.iter().chain(p.iter())).is_some() {
             return Err(Error::NonFinite {
                 what: "updated estimate",
@@ -491,6 +491,71 @@ fn weighted_outer<const R: usize, const C: usize>(
         m.ger(wi, ai, bi, 1.0);
     }
     m
+}
+
+/// Residuals of the sigma points with their covariance weights; each covariance is a sum of
+/// rank-one updates, which allocates nothing.
+#[derive(Debug, Clone)]
+struct Residuals<const K: usize> {
+    r: Vec<SVector<f64, K>>,
+    w: Vec<f64>,
+}
+
+impl<const K: usize> Residuals<K> {
+    fn new(count: usize) -> Self {
+        Self {
+            r: vec![SVector::zeros(); count],
+            w: vec![0.0; count],
+        }
+    }
+
+    #[inline]
+    fn set(&mut self, i: usize, r: &SVector<f64, K>, w: f64) {
+        if let (Some(ri), Some(wi)) = (self.r.get_mut(i), self.w.get_mut(i)) {
+            *ri = *r;
+            *wi = w;
+        }
+    }
+
+    /// `sum_i w_i a_i b_i^T` with `a` = self and `b` = other.
+    #[inline]
+    fn covariance_with<const C: usize>(&self, other: &Residuals<C>) -> SMatrix<f64, K, C> {
+        let mut m = SMatrix::<f64, K, C>::zeros();
+        for ((a, &w), b) in self.r.iter().zip(&self.w).zip(&other.r) {
+            m.ger(w, a, b, 1.0);
+        }
+        m
+    }
+}
+
+/// The gain `K = Pxz S^-1`, from `S = L L^T`: `W L^T = Pxz`, then `K L = W`. Both triangular
+/// solves run over whole columns of `K` (contiguous, `D` long) rather than one right-hand
+/// side at a time. A matrix `S` that is not numerically SPD falls back to its inverse.
+fn solve_gain<const D: usize, const E: usize>(
+    s: &SMatrix<f64, E, E>,
+    pxz: &SMatrix<f64, D, E>,
+) -> Option<SMatrix<f64, D, E>> {
+    let Some(chol) = s.cholesky() else {
+        return Some(pxz * s.try_inverse()?).filter(|k| k.iter().all(|v| v.is_finite()));
+    };
+    let l = chol.l_dirty();
+    let at = |r: usize, c: usize| l.get((r, c)).copied().unwrap_or(1.0);
+    let mut k = *pxz;
+    for j in 0..E {
+        for i in 0..j {
+            let (head, mut tail) = k.columns_range_pair_mut(i, j);
+            tail.axpy(-at(j, i), &head, 1.0);
+        }
+        k.column_mut(j).scale_mut(1.0 / at(j, j));
+    }
+    for j in (0..E).rev() {
+        for i in j + 1..E {
+            let (mut head, tail) = k.columns_range_pair_mut(j, i);
+            head.axpy(-at(i, j), &tail, 1.0);
+        }
+        k.column_mut(j).scale_mut(1.0 / at(j, j));
+    }
+    Some(k).filter(|k| k.iter().all(|v| v.is_finite()))
 }
 
 /// The inverse of a symmetric positive-definite matrix by Cholesky, falling back to LU for a

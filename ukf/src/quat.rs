@@ -50,9 +50,12 @@ pub fn normalise(q: &Quat) -> Quat {
 pub fn exp(v: &[f64; 3]) -> Quat {
     let theta2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     let theta = theta2.sqrt();
-    // Below 1e-4 rad the series is exact to double precision (next terms ~ theta^4 / 1920).
-    let (w, s) = if theta < 1e-4 {
-        (1.0 - theta2 / 8.0, 0.5 - theta2 / 48.0)
+    // Below 1e-3 rad the series is exact to double precision (next terms ~ theta^6 / 46080).
+    let (w, s) = if theta < 1e-3 {
+        (
+            1.0 - theta2 / 8.0 + theta2 * theta2 / 384.0,
+            0.5 - theta2 / 48.0 + theta2 * theta2 / 3840.0,
+        )
     } else {
         let half = 0.5 * theta;
         (half.cos(), half.sin() / theta)
@@ -68,9 +71,11 @@ pub fn log(q: &Quat) -> [f64; 3] {
     let q = if q[0] < 0.0 { q.map(|v| -v) } else { *q };
     let u2 = q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
     let u = u2.sqrt();
-    // 2 atan2(u, w) / u, with its series where u is tiny relative to w.
-    let scale = if u < 1e-8 * q[0] {
-        2.0 / q[0] * (1.0 - u2 / (3.0 * q[0] * q[0]))
+    // 2 atan2(u, w) / u, with its series where u is small relative to w (to double
+    // precision for u / w < 1e-3: the next term is (u / w)^8 / 9).
+    let scale = if u < 1e-3 * q[0] {
+        let t = u2 / (q[0] * q[0]);
+        2.0 / q[0] * (1.0 - t / 3.0 + t * t / 5.0 - t * t * t / 7.0)
     } else {
         2.0 * u.atan2(q[0]) / u
     };
@@ -93,8 +98,9 @@ pub fn boxplus(q: &Quat, v: &[f64; 3]) -> Quat {
 
 /// Largest number of iterations of [`weighted_mean`].
 pub const MEAN_MAX_ITERATIONS: usize = 20;
-/// [`weighted_mean`] stops once its correction is below this angle, radians.
-pub const MEAN_TOLERANCE_RAD: f64 = 1e-13;
+/// [`weighted_mean`] stops once its correction is below this angle, radians, or stops
+/// shrinking (the rounding floor under Merwe weights of about 1e6 is near 1e-10).
+pub const MEAN_TOLERANCE_RAD: f64 = 1e-12;
 
 /// The weighted mean of unit quaternions on the manifold: the fixed point of
 /// `m <- m ⊗ exp(sum_i w_i log(m^-1 ⊗ q_i))`, started at `quats[start]`.
@@ -110,6 +116,7 @@ pub fn weighted_mean(
     start: Quat,
 ) -> Quat {
     let mut m = normalise(&start);
+    let mut previous = f64::INFINITY;
     for _ in 0..MEAN_MAX_ITERATIONS {
         let mut e = [0.0; 3];
         for (q, &w) in quats.clone().zip(weights) {
@@ -118,10 +125,15 @@ pub fn weighted_mean(
             e[1] += w * d[1];
             e[2] += w * d[2];
         }
+        let size = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
+        if size >= previous {
+            break; // at the rounding floor: this correction is noise
+        }
         m = normalise(&boxplus(&m, &e));
-        if (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt() < MEAN_TOLERANCE_RAD {
+        if size < MEAN_TOLERANCE_RAD {
             break;
         }
+        previous = size;
     }
     m
 }

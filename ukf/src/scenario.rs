@@ -61,7 +61,11 @@ pub fn lifting(steps: usize, seed: u64, corruption: Corruption) -> Scenario {
             orientation: [1.0, 0.0, 0.0, 0.0],
         }; BODIES];
         let mut true_poses = z;
-        for b in 0..BODIES {
+        let bodies = q
+            .iter_mut()
+            .zip(omega.iter_mut())
+            .zip(z.iter_mut().zip(true_poses.iter_mut()));
+        for (b, ((qb, omega_b), (zb, true_b))) in bodies.enumerate() {
             let phase = 0.7 * b as f64;
             let p = [
                 0.5 + 0.15 * (0.8 * t + phase).sin() + 0.05 * b as f64,
@@ -74,23 +78,23 @@ pub fn lifting(steps: usize, seed: u64, corruption: Corruption) -> Scenario {
                 0.8 + 0.3 * (1.3 * t + phase).sin(),
             ];
             if k > 0 {
-                q[b] = quat::boxplus(&q[b], &w.map(|v| v * PAPER_DT_S));
-                omega[b] = w;
+                *qb = quat::boxplus(qb, &w.map(|v| v * PAPER_DT_S));
+                *omega_b = w;
             }
-            true_poses[b] = BodyPose {
+            *true_b = BodyPose {
                 position_m: p,
-                orientation: q[b],
+                orientation: *qb,
             };
             let noise = [rng.normal(), rng.normal(), rng.normal()]
                 .map(|v| v * corruption.orientation_noise_rad);
-            let mut zq = quat::boxplus(&q[b], &noise);
+            let mut zq = quat::boxplus(qb, &noise);
             let flipped = corruption.flip_period > 0
                 && (k % corruption.flip_period) >= corruption.flip_period / 2;
             if flipped {
                 zq = zq.map(|v| -v);
             }
-            z[b] = BodyPose {
-                position_m: [0, 1, 2].map(|i| p[i] + corruption.position_noise_m * rng.normal()),
+            *zb = BodyPose {
+                position_m: p.map(|v| v + corruption.position_noise_m * rng.normal()),
                 orientation: zq,
             };
         }

@@ -1,7 +1,12 @@
 //! The steady state allocates nothing: predict and update of every tracker model, counted by
 //! an instrumented global allocator. One test in this binary, so no other test allocates
 //! while it counts.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::print_stderr
+)] // tests may fail loudly and report
 
 use std::alloc::System;
 

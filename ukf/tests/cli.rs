@@ -1,5 +1,10 @@
 //! The `ukf-replay` program, run as a user runs it.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::print_stderr
+)] // tests may fail loudly and report
 
 use std::path::PathBuf;
 use std::process::Command;

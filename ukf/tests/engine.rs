@@ -1,6 +1,11 @@
 //! The engine: sigma points and weights against filterpy, the linear case against the exact
 //! Kalman filter and RTS smoother, manifold hooks, safeguards and errors.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::print_stderr
+)] // tests may fail loudly and report
 
 use hrc_ukf::{Error, EuclideanUkf, Model, SigmaPoints, SqrtConfig, Step, UkfConfig};
 use nalgebra::{Matrix2, SMatrix, SVector, Vector1, Vector2};

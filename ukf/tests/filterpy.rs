@@ -1,6 +1,11 @@
 //! The paper tracker against filterpy 2.0 (fixtures made by `reference/make_fixtures.py`):
 //! 1e-7 absolute on x and 1e-7 relative on diag(P) at every one of 300 steps.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::print_stderr
+)] // tests may fail loudly and report
 
 use std::io::BufReader;
 

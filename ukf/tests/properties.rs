@@ -1,6 +1,11 @@
 //! Invariants, by proptest: the covariance stays symmetric positive definite; the quaternion
 //! maps invert each other; the manifold mean copes with Merwe's negative centre weight.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::print_stderr
+)] // tests may fail loudly and report
 
 use hrc_ukf::quat;
 use hrc_ukf::scenario::{self, Corruption};

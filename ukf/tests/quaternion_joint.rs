@@ -1,7 +1,12 @@
 //! The quaternion tracker's three per-body filters against one joint 39-state filter of the
 //! same three bodies: the bodies are independent, so splitting the filter changes nothing but
 //! the sigma-point spread (alpha^2 n), whose effect is of higher order.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::print_stderr
+)] // tests may fail loudly and report
 
 use hrc_ukf::scenario::{self, Corruption, rotation_error_rad};
 use hrc_ukf::tracker::{PAPER_DT_S, QuaternionBodyModel, QuaternionParams, Tracker};

@@ -1,6 +1,11 @@
 //! The trackers: per-body against joint filters, the quaternion model on the manifold, and the
 //! sign-flip scenario where the paper model fails.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)] // tests may fail loudly
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::print_stderr
+)] // tests may fail loudly and report
 
 use hrc_ukf::quat;
 use hrc_ukf::scenario::{self, Corruption, Scenario, rotation_error_rad};

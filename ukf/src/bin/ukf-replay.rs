@@ -17,7 +17,7 @@ struct Cli {
     /// The tracker model.
     #[arg(long, value_enum)]
     model: Model,
-    /// Input CSV (k, omega_<b>_x|y|z, z_<b>_px|py|pz|qw|qx|qy|qz, optional t).
+    /// Input CSV: columns `k`, `omega_B_x|y|z`, `z_B_px|py|pz|qw|qx|qy|qz` (B: parcel, lhand, rhand), optional `t`.
     #[arg(long)]
     input: PathBuf,
     /// Output CSV.
