@@ -18,6 +18,7 @@
 //! uses `dts[k]`, no input, and plain `+`); `batch_filter` takes per-step inputs and time
 //! steps. Every step checks its inputs and outputs and leaves the state untouched on error.
 
+use faer::{Accum, MatMut, MatRef, Par};
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::{Error, Result, check_finite, first_non_finite};
@@ -116,10 +117,10 @@ where
         config: UkfConfig,
     ) -> Result<Self> {
         config.sqrt.validate()?;
-        check_finite("initial state x0", x0.iter())?;
-        check_finite("initial covariance P0", p0.iter())?;
-        check_finite("process noise Q", q.iter())?;
-        check_finite("measurement noise R", r.iter())?;
+        check_finite("initial state x0", x0.as_slice().iter())?;
+        check_finite("initial covariance P0", p0.as_slice().iter())?;
+        check_finite("process noise Q", q.as_slice().iter())?;
+        check_finite("measurement noise R", r.as_slice().iter())?;
         let weights = SigmaWeights::new(config.points)?;
         let count = config.points.count(D);
         Ok(Self {
@@ -159,8 +160,8 @@ where
     }
     /// Replaces the state and its covariance (and forgets the sigma points).
     pub fn set_state(&mut self, x: SVector<f64, N>, p: SMatrix<f64, D, D>) -> Result<()> {
-        check_finite("state x", x.iter())?;
-        check_finite("covariance P", p.iter())?;
+        check_finite("state x", x.as_slice().iter())?;
+        check_finite("covariance P", p.as_slice().iter())?;
         self.x = x;
         self.p = p;
         self.sigmas_ready = false;
@@ -257,7 +258,7 @@ where
         check_finite("time step dt_s", [dt_s].iter())?;
         let q = match q {
             Some(q) => {
-                check_finite("process noise Q", q.iter())?;
+                check_finite("process noise Q", q.as_slice().iter())?;
                 *q
             }
             None => self.q,
@@ -274,7 +275,7 @@ where
         )?;
         for (i, s) in self.sigmas.iter_mut().enumerate() {
             *s = self.model.process(s, dt_s, u);
-            if let Some(index) = first_non_finite(s.iter()) {
+            if let Some(index) = first_non_finite(s.as_slice().iter()) {
                 self.sigmas_ready = false;
                 return Err(Error::NonFiniteModelOutput {
                     function: "process function f",
@@ -289,7 +290,7 @@ where
         }
         let p = self.dx.covariance_with(&self.dx) + q;
         self.model.normalise_prior(&mut x);
-        if first_non_finite(x.iter().chain(p.iter())).is_some() {
+        if first_non_finite(x.as_slice().iter().chain(p.as_slice().iter())).is_some() {
             self.sigmas_ready = false;
             return Err(Error::NonFinite {
                 what: "predicted estimate",
@@ -326,17 +327,17 @@ where
         if !self.sigmas_ready {
             return Err(Error::UpdateBeforePredict);
         }
-        check_finite("measurement z", z.iter())?;
+        check_finite("measurement z", z.as_slice().iter())?;
         let r = match r {
             Some(r) => {
-                check_finite("measurement noise R", r.iter())?;
+                check_finite("measurement noise R", r.as_slice().iter())?;
                 *r
             }
             None => self.r,
         };
         for (i, (h, s)) in self.sigmas_h.iter_mut().zip(&self.sigmas).enumerate() {
             *h = self.model.measure(s);
-            if let Some(index) = first_non_finite(h.iter()) {
+            if let Some(index) = first_non_finite(h.as_slice().iter()) {
                 return Err(Error::NonFiniteModelOutput {
                     function: "measurement function h",
                     sigma: i,
@@ -355,14 +356,26 @@ where
             self.dx.set(i, &self.model.state_residual(sx, &self.x), w);
         }
         let pxz = self.dx.covariance_with(&self.dz);
-        // K = Pxz S^-1, solved as S K^T = Pxz^T; then K S K^T = Pxz K^T.
-        let k = solve_gain(&s, &pxz).ok_or(Error::NotPositiveDefinite {
+        // K^T = S^-1 Pxz^T; then K S K^T = Pxz K^T.
+        let kt = solve_gain_transposed(&s, &pxz).ok_or(Error::NotPositiveDefinite {
             which: "innovation covariance S",
         })?;
         let y = self.model.measurement_residual(z, &zp);
-        let x = self.model.state_add(&self.x, &(k * y));
-        let p = self.p - pxz * k.transpose();
-        if first_non_finite(x.iter().chain(p.iter())).is_some() {
+        let x = self.model.state_add(&self.x, &kt.tr_mul(&y));
+        let mut p = self.p;
+        if D * D * E < FAER_MIN_MULADDS {
+            p -= pxz * kt;
+        } else {
+            faer::linalg::matmul::matmul(
+                MatMut::from_column_major_slice_mut(p.as_mut_slice(), D, D),
+                Accum::Add,
+                MatRef::from_column_major_slice(pxz.as_slice(), D, E),
+                MatRef::from_column_major_slice(kt.as_slice(), E, D),
+                -1.0,
+                Par::Seq,
+            );
+        }
+        if first_non_finite(x.as_slice().iter().chain(p.as_slice().iter())).is_some() {
             return Err(Error::NonFinite {
                 what: "updated estimate",
                 index: 0,
@@ -372,7 +385,7 @@ where
         self.p = p;
         self.innovation = y;
         self.innovation_cov = s;
-        self.gain = k;
+        self.gain = kt.transpose();
         Ok(())
     }
 
@@ -439,7 +452,7 @@ where
             propagated.clear();
             for (i, s) in sigmas.iter().enumerate() {
                 let f = self.model.process(s, next_step.dt_s, next_step.input);
-                if let Some(index) = first_non_finite(f.iter()) {
+                if let Some(index) = first_non_finite(f.as_slice().iter()) {
                     return Err(Error::NonFiniteModelOutput {
                         function: "process function f",
                         sigma: i,
@@ -465,7 +478,7 @@ where
                 .model
                 .state_add(&filtered.x, &(g * self.model.state_residual(&next.x, &xb)));
             let p = filtered.p + g * (next.p - pb) * g.transpose();
-            if first_non_finite(x.iter().chain(p.iter())).is_some() {
+            if first_non_finite(x.as_slice().iter().chain(p.as_slice().iter())).is_some() {
                 return Err(Error::NonFinite {
                     what: "smoothed estimate",
                     index: k,
@@ -493,69 +506,87 @@ fn weighted_outer<const R: usize, const C: usize>(
     m
 }
 
-/// Residuals of the sigma points with their covariance weights; each covariance is a sum of
-/// rank-one updates, which allocates nothing.
+/// Below this many multiply-adds the gain solve and the covariance update use nalgebra's
+/// fixed-size routines, whose call overhead is lower than faer's.
+const FAER_MIN_MULADDS: usize = 8 * 1024;
+
+/// Residuals of the sigma points, kept twice so that each covariance is one matrix product:
+/// as weighted columns (`w_i r_i`, a K x count column-major buffer) and as rows (`r_i^T`, a
+/// count x K column-major buffer). The products run on faer's kernels, chosen at run time for
+/// the processor and allocation-free in the steady state (the crate's allocation test).
 #[derive(Debug, Clone)]
 struct Residuals<const K: usize> {
-    r: Vec<SVector<f64, K>>,
-    w: Vec<f64>,
+    count: usize,
+    weighted_columns: Vec<f64>,
+    rows: Vec<f64>,
 }
 
 impl<const K: usize> Residuals<K> {
     fn new(count: usize) -> Self {
         Self {
-            r: vec![SVector::zeros(); count],
-            w: vec![0.0; count],
+            count,
+            weighted_columns: vec![0.0; K * count],
+            rows: vec![0.0; K * count],
         }
     }
 
     #[inline]
     fn set(&mut self, i: usize, r: &SVector<f64, K>, w: f64) {
-        if let (Some(ri), Some(wi)) = (self.r.get_mut(i), self.w.get_mut(i)) {
-            *ri = *r;
-            *wi = w;
+        if i >= self.count {
+            return;
+        }
+        if let Some(column) = self.weighted_columns.get_mut(i * K..(i + 1) * K) {
+            for (c, &v) in column.iter_mut().zip(r.as_slice().iter()) {
+                *c = w * v;
+            }
+        }
+        for (k, &v) in r.as_slice().iter().enumerate() {
+            if let Some(cell) = self.rows.get_mut(k * self.count + i) {
+                *cell = v;
+            }
         }
     }
 
-    /// `sum_i w_i a_i b_i^T` with `a` = self and `b` = other.
+    /// `sum_i w_i a_i b_i^T` with `a` = self (weighted) and `b` = other.
     #[inline]
     fn covariance_with<const C: usize>(&self, other: &Residuals<C>) -> SMatrix<f64, K, C> {
         let mut m = SMatrix::<f64, K, C>::zeros();
-        for ((a, &w), b) in self.r.iter().zip(&self.w).zip(&other.r) {
-            m.ger(w, a, b, 1.0);
-        }
+        let a = MatRef::from_column_major_slice(&self.weighted_columns, K, self.count);
+        let b = MatRef::from_column_major_slice(&other.rows, other.count, C);
+        let out = MatMut::from_column_major_slice_mut(m.as_mut_slice(), K, C);
+        faer::linalg::matmul::matmul(out, Accum::Replace, a, b, 1.0, Par::Seq);
         m
     }
 }
 
-/// The gain `K = Pxz S^-1`, from `S = L L^T`: `W L^T = Pxz`, then `K L = W`. Both triangular
-/// solves run over whole columns of `K` (contiguous, `D` long) rather than one right-hand
-/// side at a time. A matrix `S` that is not numerically SPD falls back to its inverse.
-fn solve_gain<const D: usize, const E: usize>(
+/// The transposed gain `K^T = S^-1 Pxz^T`, from `S = L L^T` by two triangular solves with
+/// all of `Pxz^T`'s columns at once (faer). A matrix `S` that is not numerically SPD falls
+/// back to its inverse.
+fn solve_gain_transposed<const D: usize, const E: usize>(
     s: &SMatrix<f64, E, E>,
     pxz: &SMatrix<f64, D, E>,
-) -> Option<SMatrix<f64, D, E>> {
-    let Some(chol) = s.cholesky() else {
-        return Some(pxz * s.try_inverse()?).filter(|k| k.iter().all(|v| v.is_finite()));
-    };
-    let l = chol.l_dirty();
-    let at = |r: usize, c: usize| l.get((r, c)).copied().unwrap_or(1.0);
-    let mut k = *pxz;
-    for j in 0..E {
-        for i in 0..j {
-            let (head, mut tail) = k.columns_range_pair_mut(i, j);
-            tail.axpy(-at(j, i), &head, 1.0);
+) -> Option<SMatrix<f64, E, D>> {
+    let mut kt = pxz.transpose();
+    match s.cholesky() {
+        Some(chol) if D * E * E < FAER_MIN_MULADDS => chol.solve_mut(&mut kt),
+        Some(chol) => {
+            let l = chol.l_dirty();
+            let lf = MatRef::from_column_major_slice(l.as_slice(), E, E);
+            let mut rhs = MatMut::from_column_major_slice_mut(kt.as_mut_slice(), E, D);
+            faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                lf,
+                rhs.as_mut(),
+                Par::Seq,
+            );
+            faer::linalg::triangular_solve::solve_upper_triangular_in_place(
+                lf.transpose(),
+                rhs,
+                Par::Seq,
+            );
         }
-        k.column_mut(j).scale_mut(1.0 / at(j, j));
+        None => kt = s.try_inverse()? * kt,
     }
-    for j in (0..E).rev() {
-        for i in j + 1..E {
-            let (mut head, tail) = k.columns_range_pair_mut(j, i);
-            head.axpy(-at(i, j), &tail, 1.0);
-        }
-        k.column_mut(j).scale_mut(1.0 / at(j, j));
-    }
-    Some(k).filter(|k| k.iter().all(|v| v.is_finite()))
+    Some(kt).filter(|k| k.as_slice().iter().all(|v| v.is_finite()))
 }
 
 /// The inverse of a symmetric positive-definite matrix by Cholesky, falling back to LU for a
@@ -564,5 +595,5 @@ fn invert_spd<const K: usize>(s: &SMatrix<f64, K, K>) -> Option<SMatrix<f64, K, 
     s.cholesky()
         .map(|c| c.inverse())
         .or_else(|| s.try_inverse())
-        .filter(|m| m.iter().all(|v| v.is_finite()))
+        .filter(|m| m.as_slice().iter().all(|v| v.is_finite()))
 }

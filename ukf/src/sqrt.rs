@@ -59,7 +59,7 @@ pub(crate) fn regularised_cholesky<const D: usize>(
     which: &'static str,
     repaired: &mut bool,
 ) -> Result<SMatrix<f64, D, D>> {
-    if m.iter().any(|v| !v.is_finite()) {
+    if m.as_slice().iter().any(|v| !v.is_finite()) {
         return Err(Error::NotPositiveDefinite { which });
     }
     let mut a = (m + m.transpose()) * 0.5;
