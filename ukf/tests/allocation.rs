@@ -6,7 +6,7 @@
     clippy::expect_used,
     clippy::indexing_slicing,
     clippy::print_stderr
-)] // tests may fail loudly and report
+)]
 
 use std::alloc::System;
 

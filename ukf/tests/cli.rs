@@ -4,7 +4,7 @@
     clippy::expect_used,
     clippy::indexing_slicing,
     clippy::print_stderr
-)] // tests may fail loudly and report
+)]
 
 use std::path::PathBuf;
 use std::process::Command;

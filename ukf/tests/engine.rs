@@ -5,7 +5,7 @@
     clippy::expect_used,
     clippy::indexing_slicing,
     clippy::print_stderr
-)] // tests may fail loudly and report
+)]
 
 use hrc_ukf::{Error, EuclideanUkf, Model, SigmaPoints, SqrtConfig, Step, UkfConfig};
 use nalgebra::{Matrix2, SMatrix, SVector, Vector1, Vector2};

@@ -5,7 +5,7 @@
     clippy::expect_used,
     clippy::indexing_slicing,
     clippy::print_stderr
-)] // tests may fail loudly and report
+)]
 
 use hrc_ukf::quat;
 use hrc_ukf::scenario::{self, Corruption};

@@ -6,7 +6,7 @@
     clippy::expect_used,
     clippy::indexing_slicing,
     clippy::print_stderr
-)] // tests may fail loudly and report
+)]
 
 use hrc_ukf::scenario::{self, Corruption, rotation_error_rad};
 use hrc_ukf::tracker::{PAPER_DT_S, QuaternionBodyModel, QuaternionParams, Tracker};
