@@ -3,8 +3,11 @@
 
 Reads transcriptions.txt, takes one vote per copying family (the most common value among the
 family's members, cell by cell), the majority of the families' votes per cell, prints every
-cell on which any source departs from that majority, and writes owas_action_categories.csv
-(header back,arms,legs,load,ac; back slowest, load fastest). Needs only the standard library.
+cell on which any source departs from that majority, checks that the sources whose repository
+is identified give the same consensus on their own, and writes owas_action_categories.csv
+(header back,arms,legs,load,ac; back slowest, load fastest). Then reads
+time_based_transcriptions.txt, checks that its sources agree cell by cell, and writes
+owas_time_based.csv. Needs only the standard library.
 
     python3 owas/data/cross_check.py
 """
@@ -34,8 +37,7 @@ def parse(path):
     return sources
 
 
-def main():
-    sources = parse(HERE / "transcriptions.txt")
+def consensus_of(sources):
     families = defaultdict(list)
     for s in sources:
         families[s["family"]].append(s)
@@ -50,6 +52,39 @@ def main():
         if rest and rest[0][1] == n:
             raise SystemExit(f"cell {cell}: families tie {votes}")
         consensus[cell] = value
+    return consensus, families
+
+
+def time_based():
+    blocks, current = [], None
+    for line in (HERE / "time_based_transcriptions.txt").read_text().splitlines():
+        if line.startswith("source "):
+            current = {"id": line.split()[1].rstrip(":"), "rows": {}}
+            blocks.append(current)
+        elif current is not None and ":" in line and not line.startswith("#"):
+            key, values = line.split(":")
+            current["rows"][tuple(key.split())] = values.split()
+    first = blocks[0]["rows"]
+    for b in blocks[1:]:
+        if b["rows"] != first:
+            raise SystemExit(f"time-based source {b['id']} disagrees with {blocks[0]['id']}")
+    cells = sum(len(v) for v in first.values())
+    print(f"time-based: {len(blocks)} sources agree on all {cells} cells")
+    header = "part,code," + ",".join(f"le{10 * i}" for i in range(1, 11))
+    rows = [header] + [",".join([part, code, *values]) for (part, code), values in first.items()]
+    (HERE / "owas_time_based.csv").write_text("\n".join(rows) + "\n")
+    print("wrote owas_time_based.csv")
+
+
+def main():
+    sources = parse(HERE / "transcriptions.txt")
+    consensus, families = consensus_of(sources)
+    cells = sorted(consensus)
+    identified = [s for s in sources if s["provenance"].startswith("GitHub")]
+    alone, _ = consensus_of(identified)
+    if alone != consensus:
+        raise SystemExit("the identified sources alone give another consensus")
+    print(f"{len(identified)} sources with an identified repository give the same consensus alone")
     print(f"{len(sources)} sources in {len(families)} families")
     for cell in cells:
         dissent = [f"{s['id']}={s['cells'][cell]}" for s in sources if s["cells"][cell] != consensus[cell]]
@@ -59,6 +94,7 @@ def main():
     rows = ["back,arms,legs,load,ac"] + [",".join(map(str, (*c, consensus[c]))) for c in cells]
     (HERE / "owas_action_categories.csv").write_text("\n".join(rows) + "\n")
     print("wrote owas_action_categories.csv")
+    time_based()
 
 
 if __name__ == "__main__":

@@ -48,16 +48,19 @@ pub const SHOULDER_LEVEL_TOLERANCE_M: f64 = 0.0;
 /// ordinary relaxed stance.
 pub const KNEE_FLEXION_BENT_RAD: f64 = 30.0 * DEG;
 /// Height of one ankle above the other, metres, at or beyond which that foot is lifted and the
-/// operator stands on one leg: 0.10 m (a raised foot clears a typical 8-10 cm step).
+/// operator stands on one leg: 0.10 m (project choice: a raised foot clears a typical 8-10 cm
+/// step).
 pub const FOOT_LIFTED_M: f64 = 0.10;
 /// Knee height above the floor, metres, at or below which the operator kneels: 0.15 m.
 ///
-/// A kneeling knee's keypoint sits 5-10 cm above the floor; in the deepest squat it stays above
-/// 30 cm, so 15 cm separates the two with margin for depth noise.
+/// Project choice: a kneeling knee's keypoint sits 5-10 cm above the floor; in the deepest
+/// squat it stays above 30 cm, so 15 cm separates the two with margin for depth noise.
 pub const KNEELING_KNEE_HEIGHT_M: f64 = 0.15;
-/// Largest angle of a thigh from the horizontal, radians, for a sitting posture: 25 degrees.
+/// Largest angle of a thigh from the horizontal, radians, for a sitting posture: 25 degrees
+/// (project choice: "thighs horizontal" with room for seat height and depth noise).
 pub const SITTING_MAX_THIGH_ANGLE_RAD: f64 = 25.0 * DEG;
-/// Largest height of the hips above or below the knees, metres, for a sitting posture: 0.15 m.
+/// Largest height of the hips above or below the knees, metres, for a sitting posture: 0.15 m
+/// (project choice: "hips near knee height").
 pub const SITTING_MAX_HIP_KNEE_HEIGHT_M: f64 = 0.15;
 /// Smallest horizontal distance, metres, from the mid-hip to the mid-ankle for a sitting
 /// posture: 0.25 m.
@@ -65,10 +68,12 @@ pub const SITTING_MAX_HIP_KNEE_HEIGHT_M: f64 = 0.15;
 /// A seat carries the pelvis behind the feet by about a thigh length (40-50 cm); a squat with
 /// horizontal thighs must keep the centre of mass over the feet, so the pelvis stays within
 /// about 20 cm of them. This is what separates "sitting" (1) from "squatting on two bent legs"
-/// (4) when no seat is visible.
+/// (4) when no seat is visible (project choice). It misreads a seated operator with the feet
+/// tucked under the seat as squatting; 0 disables the condition.
 pub const SITTING_MIN_HIP_ANKLE_HORIZONTAL_M: f64 = 0.25;
-/// Smallest joint confidence that counts as detected: 0.3 (the default keypoint threshold of
-/// OpenPose's and ultralytics' pose visualisers).
+/// Smallest joint confidence that counts as detected: 0.3 (project choice; detectors' own
+/// display thresholds vary, and the scale of confidences differs between models, so set it
+/// for the detector in use).
 pub const MIN_JOINT_CONFIDENCE: f64 = 0.3;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -77,7 +82,7 @@ const DEG: f64 = std::f64::consts::PI / 180.0;
 /// name in this module.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PostureThresholds {
     /// See [`TRUNK_FLEXION_BENT_RAD`].
     pub trunk_flexion_bent_rad: f64,

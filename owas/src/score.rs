@@ -47,9 +47,27 @@ pub const DEFAULT_THRESHOLDS: [f64; 3] = [2.425, 2.775, 3.175];
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "WeightedScoreParts"))]
 pub struct WeightedScore {
     weights: ScoreWeights,
     thresholds: [f64; 3],
+}
+
+/// The fields of a [`WeightedScore`] as read from a file, validated by [`WeightedScore::new`].
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WeightedScoreParts {
+    weights: ScoreWeights,
+    thresholds: [f64; 3],
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<WeightedScoreParts> for WeightedScore {
+    type Error = Error;
+    fn try_from(parts: WeightedScoreParts) -> Result<Self> {
+        Self::new(parts.weights, parts.thresholds)
+    }
 }
 
 impl Default for WeightedScore {
@@ -111,12 +129,15 @@ impl WeightedScore {
                 reason: "must be >= 0 so that more load never lowers the category",
             });
         }
-        if !(thresholds[0] < thresholds[1] && thresholds[1] < thresholds[2]) {
-            return Err(Error::InvalidConfig {
-                name: "thresholds[1]",
-                value: thresholds[1],
-                reason: "thresholds must be strictly increasing",
-            });
+        let [t2, t3, t4] = thresholds;
+        for (name, value, previous) in [("thresholds[1]", t3, t2), ("thresholds[2]", t4, t3)] {
+            if value <= previous {
+                return Err(Error::InvalidConfig {
+                    name,
+                    value,
+                    reason: "thresholds must be strictly increasing",
+                });
+            }
         }
         Ok(Self {
             weights,

@@ -66,6 +66,12 @@ impl SkeletonSession {
                 raw.fps
             )));
         }
+        if !(raw.frames.len() as f64 / raw.fps).is_finite() {
+            return Err(Error::InvalidSession(format!(
+                "fps {} gives frame times that are not finite",
+                raw.fps
+            )));
+        }
         if let Some(load_kg) = raw.load_kg {
             Load::from_kg(load_kg)?;
         }

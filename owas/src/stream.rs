@@ -14,7 +14,8 @@ use crate::error::{Error, Result};
 use crate::skeleton::Skeleton;
 use crate::time_based::{self, TimeBasedCategories};
 
-/// Length of the walking-detection window, seconds: about two steps at a slow gait.
+/// Length of the walking-detection window, seconds: about two steps at a slow gait (project
+/// choice, as are the other walking thresholds: OWAS defines walking only by observation).
 pub const WALKING_WINDOW_S: f64 = 1.0;
 /// Smallest average horizontal pelvis speed over the window for walking, m/s.
 ///
@@ -36,13 +37,13 @@ pub const SUSTAINED_RISK_MIN_CATEGORY: ActionCategory = ActionCategory::AsSoonAs
 /// Source: ISO 11226:2000 treats a posture held for more than 4 s as static.
 pub const SUSTAINED_RISK_MIN_DURATION_S: f64 = 4.0;
 /// Longest run of unknown frames, seconds, that does not end a risk episode (short detector
-/// dropouts do not reset the clock).
+/// dropouts do not reset the clock; project choice).
 pub const SUSTAINED_RISK_MAX_GAP_S: f64 = 0.5;
 
 /// Walking-detection thresholds; defaults are the constants of the same name.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct WalkingThresholds {
     /// See [`WALKING_WINDOW_S`].
     pub window_s: f64,
@@ -92,7 +93,7 @@ pub enum RiskSource {
 /// Configuration of the streaming classifier.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct StreamConfig {
     /// Per-frame posture thresholds.
     pub posture: PostureThresholds,
@@ -456,7 +457,9 @@ impl StreamingClassifier {
             .map(|p| p.map(|[x, y, z]| Vector3::new(x, y, z)));
         let mut estimate = self.classifier.classify_joints(&joints, load);
         let walking = self.update_motion(timestamp_s, &joints);
-        if walking && !matches!(estimate.legs, Some(Legs::Kneeling | Legs::Sitting)) {
+        // Walking needs the static legs code to be known (kneeling cannot be ruled out
+        // without the knees) and to be a standing one.
+        if walking && !matches!(estimate.legs, None | Some(Legs::Kneeling | Legs::Sitting)) {
             estimate.legs = Some(Legs::Walking);
         }
         let category = estimate.action_category();

@@ -236,3 +236,23 @@ fn wrong_joint_count_and_bad_thresholds_are_errors() {
     assert!("coco-17".parse::<Layout>().is_ok());
     assert!("h36m".parse::<Layout>().is_err());
 }
+
+#[test]
+fn feet_tucked_under_a_seat_need_the_pelvis_rule_disabled() {
+    // Seated, thighs horizontal, shanks drawn back under the seat: the ankles are almost
+    // below the hips, which the default reads as a squat.
+    let mut tucked = BodyPose::standing().with_legs(90.0 * DEG, 150.0 * DEG);
+    tucked.pelvis_height_m = Some(0.08 + 0.43 * (60.0 * DEG).cos());
+    assert_eq!(codes(tucked).2, Some(Legs::TwoBent));
+    let t = PostureThresholds {
+        sitting_min_hip_ankle_horizontal_m: 0.0,
+        ..Default::default()
+    };
+    let classifier = PostureClassifier::new(t).expect("valid thresholds");
+    let kp = tucked.keypoints(Layout::Coco17);
+    let e = classifier.classify(
+        &Skeleton::new(Layout::Coco17, &kp).expect("17 joints"),
+        None,
+    );
+    assert_eq!(e.legs, Some(Legs::Sitting));
+}

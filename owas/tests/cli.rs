@@ -80,7 +80,17 @@ fn config_file_changes_the_thresholds() {
     std::fs::write(dir.join("config.json"), r#"{"smoothing_window":0}"#).expect("write");
     let (ok, _, stderr) = owas(&["summary", "examples/data/walking.json", "--config", &config]);
     assert!(!ok);
-    assert!(stderr.contains("smoothing_window"), "{stderr}");
+    assert!(
+        stderr.contains("smoothing_window") && stderr.contains("config.json"),
+        "{stderr}"
+    );
+    std::fs::write(dir.join("config.json"), r#"{"smoothing_windw":4}"#).expect("write");
+    let (ok, _, stderr) = owas(&["summary", "examples/data/walking.json", "--config", &config]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("unknown field `smoothing_windw`"),
+        "{stderr}"
+    );
 }
 
 #[test]
@@ -108,4 +118,27 @@ fn malformed_input_exits_non_zero_with_the_problem() {
     );
     let (ok, _, _) = owas(&["frobnicate"]);
     assert!(!ok);
+}
+
+#[test]
+fn a_closed_pipe_is_not_an_error() {
+    use std::io::Read;
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_owas"))
+        .arg("table")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run owas");
+    // Read one byte, then close the pipe, as `owas table | head -c 1` would.
+    let mut stdout = child.stdout.take().expect("stdout");
+    let mut first = [0u8; 1];
+    stdout.read_exact(&mut first).expect("read");
+    drop(stdout);
+    let out = child.wait_with_output().expect("wait");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

@@ -103,3 +103,27 @@ fn invalid_scores_are_rejected() {
         .is_err()
     );
 }
+
+#[test]
+#[ignore = "the full default grid takes about 15 s unoptimised; run with --ignored or the calibrate example"]
+fn full_grid_calibration_gives_the_defaults() -> hrc_owas::Result<()> {
+    let fit = calibrate(&CalibrationGrid::default())?;
+    assert_eq!(fit.agreement.matching, 146);
+    assert_eq!(fit.score, WeightedScore::default());
+    Ok(())
+}
+
+#[test]
+fn thresholds_name_the_one_out_of_order() {
+    let r = WeightedScore::new(DEFAULT_WEIGHTS, [1.0, 2.0, 2.0]);
+    assert!(
+        matches!(
+            r,
+            Err(Error::InvalidConfig {
+                name: "thresholds[2]",
+                ..
+            })
+        ),
+        "{r:?}"
+    );
+}

@@ -146,3 +146,38 @@ fn shipped_sessions_cover_every_layout() -> hrc_owas::Result<()> {
     );
     Ok(())
 }
+
+#[test]
+fn configurations_reject_unknown_fields_and_scores_are_validated() {
+    let err = serde_json::from_str::<StreamConfig>(r#"{"bogus": 1}"#)
+        .map(|_| ())
+        .map_err(|e| e.to_string());
+    assert!(err.is_err_and(|e| e.contains("unknown field `bogus`")));
+    let err = serde_json::from_str::<StreamConfig>(r#"{"posture": {"knee_flexion_bent": 0.5}}"#);
+    assert!(err.is_err());
+    let ok: StreamConfig =
+        serde_json::from_str(r#"{"risk_min_duration_s": 2.0}"#).expect("partial config");
+    assert_eq!(ok.risk_min_duration_s, 2.0);
+    let bad =
+        r#"{"weights":{"back":1.0,"arms":0.2,"legs":0.05,"load":0.2},"thresholds":[3.0,2.0,4.0]}"#;
+    assert!(serde_json::from_str::<hrc_owas::WeightedScore>(bad).is_err());
+    let good = serde_json::to_string(&hrc_owas::WeightedScore::default()).expect("serialise");
+    assert_eq!(
+        serde_json::from_str::<hrc_owas::WeightedScore>(&good).expect("round trip"),
+        hrc_owas::WeightedScore::default()
+    );
+}
+
+#[test]
+fn a_tiny_fps_is_rejected() {
+    let frame = vec!["[0,0,1]"; 17].join(",");
+    let text = format!(r#"{{"layout":"coco17","fps":1e-310,"frames":[[{frame}],[{frame}]]}}"#);
+    let err = SkeletonSession::from_json_str(&text)
+        .map(|_| ())
+        .map_err(|e| e.to_string());
+    assert!(
+        err.as_ref()
+            .is_err_and(|e| e.contains("frame times that are not finite")),
+        "{err:?}"
+    );
+}

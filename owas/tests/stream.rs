@@ -248,3 +248,24 @@ fn invalid_stream_config_is_rejected() {
     };
     assert!(StreamingClassifier::new(bad).is_err());
 }
+
+#[test]
+fn walking_without_knees_is_unknown_not_walking() -> hrc_owas::Result<()> {
+    let mut stream = StreamingClassifier::new(StreamConfig::default())?;
+    let layout = Layout::Coco17;
+    let mut legs = Vec::new();
+    for i in 0..60 {
+        let mut kp = walk(i as f64 / FPS, 1.0).keypoints(layout);
+        for joint in [hrc_owas::Joint::LeftKnee, hrc_owas::Joint::RightKnee] {
+            kp[layout.index(joint)] = hrc_owas::Keypoint::MISSING;
+        }
+        let f = stream.push(
+            i as f64 / FPS,
+            &Skeleton::new(layout, &kp)?,
+            Some(Load::UpTo10Kg),
+        )?;
+        legs.push(f.estimate.legs);
+    }
+    assert!(legs.iter().all(Option::is_none), "{legs:?}");
+    Ok(())
+}

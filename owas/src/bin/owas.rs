@@ -46,14 +46,19 @@ fn open(path: &Path) -> AppResult<File> {
     File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()).into())
 }
 
-fn load(file: &Path, config: Option<&Path>) -> AppResult<(SkeletonSession, StreamConfig)> {
+fn load(file: &Path, config_path: Option<&Path>) -> AppResult<(SkeletonSession, StreamConfig)> {
     let session = SkeletonSession::from_reader(open(file)?)
         .map_err(|e| format!("{}: {e}", file.display()))?;
-    let config = match config {
+    let config: StreamConfig = match config_path {
         Some(path) => serde_json::from_reader(open(path)?)
             .map_err(|e| format!("{}: invalid stream configuration: {e}", path.display()))?,
         None => StreamConfig::default(),
     };
+    if let Some(path) = config_path {
+        config
+            .validate()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    }
     Ok((session, config))
 }
 
@@ -87,9 +92,16 @@ fn run(cli: Cli) -> AppResult<()> {
     Ok(())
 }
 
+/// Whether the error is a closed standard output (`owas table | head`): not a failure.
+fn is_broken_pipe(e: &(dyn std::error::Error + 'static)) -> bool {
+    e.downcast_ref::<io::Error>()
+        .is_some_and(|e| e.kind() == io::ErrorKind::BrokenPipe)
+}
+
 fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if is_broken_pipe(e.as_ref()) => ExitCode::SUCCESS,
         Err(e) => {
             #[allow(clippy::print_stderr)] // the program's error report
             {
