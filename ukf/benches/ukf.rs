@@ -21,7 +21,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hrc_ukf::scenario::{self, Corruption};
-use hrc_ukf::tracker::{Layout, PAPER_DT_S, PaperParams, Tracker, TrackerModel};
+use hrc_ukf::tracker::{Layout, PAPER_DT_S, Tracker, TrackerModel};
 
 fn steps(c: &mut Criterion) {
     let s = scenario::lifting(
@@ -44,7 +44,7 @@ fn steps(c: &mut Criterion) {
         ("quaternion", TrackerModel::Quaternion, Layout::PerBody),
     ];
     for (name, model, layout) in cases {
-        let fresh = || Tracker::paper(model, layout, &s.rows[0].z, PaperParams::default()).unwrap();
+        let fresh = || Tracker::with_layout(model, layout, &s.rows[0].z).unwrap();
         let mut tracker = fresh();
         let mut k = 1;
         c.bench_function(name, |b| {

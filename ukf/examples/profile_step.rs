@@ -3,7 +3,7 @@
 #![allow(clippy::print_stdout, clippy::unwrap_used, clippy::indexing_slicing)]
 
 use hrc_ukf::scenario::{self, Corruption};
-use hrc_ukf::tracker::{Layout, PAPER_DT_S, PaperParams, Tracker, TrackerModel};
+use hrc_ukf::tracker::{Layout, PAPER_DT_S, Tracker, TrackerModel};
 
 fn main() -> hrc_ukf::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -25,7 +25,7 @@ fn main() -> hrc_ukf::Result<()> {
     let start = std::time::Instant::now();
     let mut done = 0;
     while done < steps {
-        let mut t = Tracker::paper(model, layout, &s.rows[0].z, PaperParams::default())?;
+        let mut t = Tracker::with_layout(model, layout, &s.rows[0].z)?;
         for row in &s.rows[1..] {
             t.step(PAPER_DT_S, &row.omega_radps, &row.z)?;
             done += 1;

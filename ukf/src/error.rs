@@ -54,6 +54,14 @@ pub enum Error {
         /// The expected length.
         expected: usize,
     },
+    /// A replayed step failed.
+    #[error("step k = {k}: {source}")]
+    AtStep {
+        /// The step's `k`.
+        k: i64,
+        /// What failed.
+        source: Box<Error>,
+    },
     /// A malformed replay CSV file.
     #[error("{path}: row {row}, column {column:?}: {reason}")]
     Csv {

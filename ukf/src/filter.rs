@@ -35,15 +35,34 @@ pub struct Estimate<const N: usize, const D: usize> {
     pub p: SMatrix<f64, D, D>,
 }
 
-/// One step of a sequence for [`Ukf::batch_filter`] and [`Ukf::rts_smoother`].
+/// One step of a sequence for [`Ukf::batch_filter`] and [`Ukf::rts_smoother`]: its time
+/// step, input, measurement and, optionally, its own noise (as filterpy's `batch_filter(zs,
+/// Rs, dts)` and `rts_smoother(Xs, Ps, Qs, dts)` take per-step R and Q).
 #[derive(Debug)]
-pub struct Step<'a, U: ?Sized, const M: usize> {
+pub struct Step<'a, U: ?Sized, const D: usize, const M: usize, const E: usize> {
     /// Time since the previous step, seconds.
     pub dt_s: f64,
     /// The process input over that interval.
     pub input: &'a U,
     /// The measurement at this step, if any (`None`: predict only).
     pub z: Option<SVector<f64, M>>,
+    /// Process noise for this step (`None`: the filter's Q).
+    pub q: Option<SMatrix<f64, D, D>>,
+    /// Measurement noise for this step (`None`: the filter's R).
+    pub r: Option<SMatrix<f64, E, E>>,
+}
+
+impl<'a, U: ?Sized, const D: usize, const M: usize, const E: usize> Step<'a, U, D, M, E> {
+    /// A step with the filter's default noise.
+    pub const fn new(dt_s: f64, input: &'a U, z: Option<SVector<f64, M>>) -> Self {
+        Self {
+            dt_s,
+            input,
+            z,
+            q: None,
+            r: None,
+        }
+    }
 }
 
 /// Priors and posteriors of every step of a batch.
@@ -227,17 +246,28 @@ where
         )?;
         *repairs += u64::from(repaired);
         out.clear();
+        let checked = |i: usize, v: SVector<f64, N>| match first_non_finite(v.as_slice().iter()) {
+            Some(index) => Err(Error::NonFiniteModelOutput {
+                function: "state_add",
+                sigma: i,
+                index,
+            }),
+            None => Ok(v),
+        };
         if weights.simplex_offsets.is_empty() {
             out.push(*x);
             for k in 0..D {
-                out.push(model.state_add(x, &l.column(k).into_owned()));
+                out.push(checked(
+                    k + 1,
+                    model.state_add(x, &l.column(k).into_owned()),
+                )?);
             }
             for k in 0..D {
-                out.push(model.state_add(x, &(-l.column(k))));
+                out.push(checked(D + k + 1, model.state_add(x, &(-l.column(k))))?);
             }
         } else {
             for u in &weights.simplex_offsets {
-                out.push(model.state_add(x, &(l * u)));
+                out.push(checked(out.len(), model.state_add(x, &(l * u)))?);
             }
         }
         Ok(())
@@ -264,6 +294,9 @@ where
             None => self.q,
         };
         let mut repairs = self.repairs;
+        // The buffer is overwritten from here on: until the end, it holds no points that an
+        // update could use.
+        self.sigmas_ready = false;
         Self::draw(
             &self.model,
             &self.weights,
@@ -276,7 +309,6 @@ where
         for (i, s) in self.sigmas.iter_mut().enumerate() {
             *s = self.model.process(s, dt_s, u);
             if let Some(index) = first_non_finite(s.as_slice().iter()) {
-                self.sigmas_ready = false;
                 return Err(Error::NonFiniteModelOutput {
                     function: "process function f",
                     sigma: i,
@@ -290,11 +322,10 @@ where
         }
         let p = self.dx.covariance_with(&self.dx) + q;
         self.model.normalise_prior(&mut x);
-        if first_non_finite(x.as_slice().iter().chain(p.as_slice().iter())).is_some() {
-            self.sigmas_ready = false;
+        if let Some(index) = first_non_finite(x.as_slice().iter().chain(p.as_slice().iter())) {
             return Err(Error::NonFinite {
-                what: "predicted estimate",
-                index: 0,
+                what: "predicted estimate (x, then P by columns)",
+                index,
             });
         }
         Self::draw(
@@ -375,10 +406,10 @@ where
                 Par::Seq,
             );
         }
-        if first_non_finite(x.as_slice().iter().chain(p.as_slice().iter())).is_some() {
+        if let Some(index) = first_non_finite(x.as_slice().iter().chain(p.as_slice().iter())) {
             return Err(Error::NonFinite {
-                what: "updated estimate",
-                index: 0,
+                what: "updated estimate (x, then P by columns)",
+                index,
             });
         }
         self.x = x;
@@ -393,7 +424,7 @@ where
     /// `dt_s` and input, then update with its measurement if it has one.
     pub fn batch_filter<'a, I>(&mut self, steps: I) -> Result<BatchOutput<N, D>>
     where
-        I: IntoIterator<Item = Step<'a, F::Input, M>>,
+        I: IntoIterator<Item = Step<'a, F::Input, D, M, E>>,
         F::Input: 'a,
     {
         let steps = steps.into_iter();
@@ -402,10 +433,10 @@ where
             posteriors: Vec::with_capacity(steps.size_hint().0),
         };
         for step in steps {
-            self.predict(step.dt_s, step.input)?;
+            self.predict_with(step.dt_s, step.input, step.q.as_ref())?;
             out.priors.push(self.estimate());
             if let Some(z) = &step.z {
-                self.update(z)?;
+                self.update_with(z, step.r.as_ref())?;
             }
             out.posteriors.push(self.estimate());
         }
@@ -414,12 +445,12 @@ where
 
     /// The unscented Rauch-Tung-Striebel smoother (Särkkä 2008) over filtered `posteriors`;
     /// `steps[k]` is the step that led to `posteriors[k]` (its `dt_s` and input are used to
-    /// propagate `k - 1` to `k`; measurements are ignored). Uses the model's mean, residual
-    /// and add functions and the default `Q`.
+    /// propagate `k - 1` to `k`, with its Q if it has one; measurements are ignored). Uses the
+    /// model's mean, residual and add functions.
     pub fn rts_smoother(
         &self,
         posteriors: &[Estimate<N, D>],
-        steps: &[Step<'_, F::Input, M>],
+        steps: &[Step<'_, F::Input, D, M, E>],
     ) -> Result<Vec<Estimate<N, D>>> {
         if steps.len() != posteriors.len() {
             return Err(Error::LengthMismatch {
@@ -468,7 +499,7 @@ where
             for (d, s) in dx_s.iter_mut().zip(&sigmas) {
                 *d = self.model.state_residual(s, &filtered.x);
             }
-            let pb = weighted_outer(&dx_f, &dx_f, &self.weights.wc) + self.q;
+            let pb = weighted_outer(&dx_f, &dx_f, &self.weights.wc) + next_step.q.unwrap_or(self.q);
             let c = weighted_outer(&dx_s, &dx_f, &self.weights.wc);
             let pb_inv = invert_spd(&pb).ok_or(Error::NotPositiveDefinite {
                 which: "smoother predicted covariance",

@@ -61,7 +61,17 @@ pub fn read_input(reader: impl BufRead, path: &str) -> Result<Vec<InputRow>> {
         Some(Err(e)) => return Err(csv_error(path, 1, "", e.to_string())),
         None => return Err(csv_error(path, 0, "", "the file is empty")),
     };
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    // A byte-order mark and quoted names are tolerated (spreadsheet exports).
+    let names: Vec<&str> = header
+        .trim_start_matches('\u{feff}')
+        .split(',')
+        .map(|n| n.trim().trim_matches('"'))
+        .collect();
+    for (i, name) in names.iter().enumerate() {
+        if !name.is_empty() && names.iter().take(i).any(|n| n == name) {
+            return Err(csv_error(path, 1, name, "the column appears twice"));
+        }
+    }
     let find = |name: &str| {
         names
             .iter()
@@ -109,12 +119,12 @@ pub fn read_input(reader: impl BufRead, path: &str) -> Result<Vec<InputRow>> {
             }
         };
         let k_value = number(k_col, "k")?;
-        if k_value.fract() != 0.0 {
+        if k_value.fract() != 0.0 || k_value.abs() > 9.007_199_254_740_992e15 {
             return Err(csv_error(
                 path,
                 row_number,
                 "k",
-                format!("not an integer: {k_value}"),
+                format!("not an integer of at most 2^53: {k_value}"),
             ));
         }
         let k = k_value as i64;
@@ -217,7 +227,12 @@ pub fn run(model: TrackerModel, rows: &[InputRow]) -> Result<Vec<OutputRow>> {
             (Some(a), Some(b)) => b - a,
             _ => PAPER_DT_S,
         };
-        tracker.step(dt_s, &row.omega_radps, &row.z)?;
+        tracker
+            .step(dt_s, &row.omega_radps, &row.z)
+            .map_err(|e| Error::AtStep {
+                k: row.k,
+                source: Box::new(e),
+            })?;
         let mut x = Vec::new();
         let mut p = Vec::new();
         for (body, (var, rate_var)) in tracker.bodies().iter().zip(tracker.variances()) {
@@ -253,38 +268,35 @@ pub fn write_output(
     Ok(())
 }
 
-/// A number with 17 significant digits, shortest form (as C's `%.17g`).
+/// A number with 17 significant digits in the shortest form of C's `%.17g`: fixed notation
+/// for decimal exponents -4 to 16, scientific otherwise, trailing zeros removed.
 #[must_use]
 pub fn format_g17(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {
         return format!("{v}");
     }
-    let exponent = v.abs().log10().floor() as i32;
-    if (-5..17).contains(&exponent) {
-        let decimals = (16 - exponent).max(0) as usize;
-        let s = format!("{v:.decimals$}");
+    // The exponent after rounding to 17 digits, as %g decides with it.
+    let sci = format!("{v:.16e}");
+    let Some((mantissa, exp)) = sci.split_once('e') else {
+        return sci;
+    };
+    let exponent: i32 = exp.parse().unwrap_or(0);
+    let trim = |s: &str| -> String {
         if s.contains('.') {
             s.trim_end_matches('0').trim_end_matches('.').to_owned()
         } else {
-            s
+            s.to_owned()
         }
+    };
+    if (-4..17).contains(&exponent) {
+        let decimals = usize::try_from(16 - exponent).unwrap_or(0);
+        trim(&format!("{v:.decimals$}"))
     } else {
-        let s = format!("{v:.16e}");
-        match s.split_once('e') {
-            Some((mantissa, exp)) => {
-                let mantissa = if mantissa.contains('.') {
-                    mantissa.trim_end_matches('0').trim_end_matches('.')
-                } else {
-                    mantissa
-                };
-                let exp: i32 = exp.parse().unwrap_or(0);
-                format!(
-                    "{mantissa}e{}{:02}",
-                    if exp < 0 { '-' } else { '+' },
-                    exp.abs()
-                )
-            }
-            None => s,
-        }
+        format!(
+            "{}e{}{:02}",
+            trim(mantissa),
+            if exponent < 0 { '-' } else { '+' },
+            exponent.abs()
+        )
     }
 }

@@ -137,6 +137,31 @@ fn normalise_block(x: &mut [f64]) {
     }
 }
 
+/// A pose as the measurement `[px, py, pz, qw, qx, qy, qz]`.
+fn pose_vector(pose: &BodyPose) -> SVector<f64, 7> {
+    let [px, py, pz] = pose.position_m;
+    let [qw, qx, qy, qz] = pose.orientation;
+    SVector::from([px, py, pz, qw, qx, qy, qz])
+}
+
+/// On an error, puts every filter back to its estimate from before the step, so that a
+/// failed step of the tracker changes no body.
+fn restore_on_error<'a, F, const N: usize, const D: usize, const M: usize, const E: usize>(
+    filters: impl Iterator<Item = &'a mut Ukf<F, N, D, M, E>>,
+    before: &[crate::filter::Estimate<N, D>],
+    result: Result<()>,
+) -> Result<()>
+where
+    F: ManifoldModel<N, D, M, E> + 'a,
+{
+    if result.is_err() {
+        for (f, e) in filters.zip(before) {
+            f.set_state(e.x, e.p)?;
+        }
+    }
+    result
+}
+
 /// Writes a pose as `[px, py, pz, qw, qx, qy, qz]` into a 7-element block.
 fn write_pose(block: &mut [f64], pose: &BodyPose) {
     if let [px, py, pz, qw, qx, qy, qz] = block {
@@ -502,11 +527,14 @@ impl Tracker {
         layout: Layout,
         initial: &[BodyPose; BODIES],
     ) -> Result<Self> {
+        if model == TrackerModel::Quaternion {
+            return Self::quaternion(initial, QuaternionParams::default());
+        }
         Self::paper(model, layout, initial, PaperParams::default())
     }
 
-    /// A tracker with chosen paper-model noise (the quaternion model uses its defaults; see
-    /// [`Tracker::quaternion`]).
+    /// A paper-model tracker with chosen noise. The quaternion model has its own parameters
+    /// ([`Tracker::quaternion`]) and is an error here.
     pub fn paper(
         model: TrackerModel,
         layout: Layout,
@@ -514,6 +542,13 @@ impl Tracker {
         params: PaperParams,
     ) -> Result<Self> {
         check_poses(initial)?;
+        if model == TrackerModel::Quaternion {
+            return Err(Error::InvalidParameter {
+                name: "model",
+                value: f64::NAN,
+                reason: "Tracker::paper builds the paper models; use Tracker::quaternion",
+            });
+        }
         for (name, value) in [("q", params.q), ("r", params.r), ("p0", params.p0)] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(Error::InvalidParameter {
@@ -644,8 +679,8 @@ impl Tracker {
     }
 
     /// One frame: predict over `dt_s` (with the body rates `rates_radps`, which only the paper
-    /// models use), then update with the measured poses. On error the estimate is unchanged
-    /// for the bodies not yet stepped.
+    /// models use), then update with the measured poses. On error every body keeps its
+    /// estimate from before the step (the next step predicts again from there).
     pub fn step(
         &mut self,
         dt_s: f64,
@@ -660,27 +695,39 @@ impl Tracker {
                 for (block, pose) in zv.as_mut_slice().chunks_exact_mut(7).zip(z) {
                     write_pose(block, pose);
                 }
-                f.predict(dt_s, rates_radps)?;
-                f.update(&zv)
+                let before = f.estimate();
+                let result = f.predict(dt_s, rates_radps).and_then(|()| f.update(&zv));
+                if result.is_err() {
+                    f.set_state(before.x, before.p)?;
+                }
+                result
             }
             Filters::PaperPerBody(filters) => {
+                let before = filters.each_ref().map(|f| f.estimate());
+                let mut result = Ok(());
                 for ((f, w), pose) in filters.iter_mut().zip(rates_radps).zip(z) {
-                    let [px, py, pz] = pose.position_m;
-                    let [qw, qx, qy, qz] = pose.orientation;
-                    f.predict(dt_s, w)?;
-                    f.update(&SVector::<f64, 7>::from([px, py, pz, qw, qx, qy, qz]))?;
+                    result = f
+                        .predict(dt_s, w)
+                        .and_then(|()| f.update(&pose_vector(pose)));
+                    if result.is_err() {
+                        break;
+                    }
                 }
-                Ok(())
+                restore_on_error(filters.iter_mut(), &before, result)
             }
             Filters::Quaternion(filters, params) => {
                 let q = params.process_noise(dt_s);
+                let before = filters.each_ref().map(|f| f.estimate());
+                let mut result = Ok(());
                 for (f, pose) in filters.iter_mut().zip(z) {
-                    let [px, py, pz] = pose.position_m;
-                    let [qw, qx, qy, qz] = pose.orientation;
-                    f.predict_with(dt_s, &(), Some(&q))?;
-                    f.update(&SVector::<f64, 7>::from([px, py, pz, qw, qx, qy, qz]))?;
+                    result = f
+                        .predict_with(dt_s, &(), Some(&q))
+                        .and_then(|()| f.update(&pose_vector(pose)));
+                    if result.is_err() {
+                        break;
+                    }
                 }
-                Ok(())
+                restore_on_error(filters.iter_mut(), &before, result)
             }
         }
     }

@@ -211,14 +211,10 @@ fn linear_model_gives_the_kalman_filter_for_every_sigma_set() {
 fn batch_filter_and_rts_smoother_match_the_exact_linear_smoother() {
     let inputs: Vec<(f64, f64, Option<f64>)> = steps();
     let accel: Vec<f64> = inputs.iter().map(|s| s.1).collect();
-    let batch: Vec<Step<'_, f64, 1>> = inputs
+    let batch: Vec<Step<'_, f64, 2, 1, 1>> = inputs
         .iter()
         .zip(&accel)
-        .map(|(s, a)| Step {
-            dt_s: s.0,
-            input: a,
-            z: s.2.map(Vector1::new),
-        })
+        .map(|(s, a)| Step::new(s.0, a, s.2.map(Vector1::new)))
         .collect();
     let points = SigmaPoints::Merwe {
         alpha: 0.5,
@@ -227,11 +223,12 @@ fn batch_filter_and_rts_smoother_match_the_exact_linear_smoother() {
     };
     let mut ukf = cv_filter(points);
     let out = ukf
-        .batch_filter(inputs.iter().zip(&accel).map(|(s, a)| Step {
-            dt_s: s.0,
-            input: a,
-            z: s.2.map(Vector1::new),
-        }))
+        .batch_filter(
+            inputs
+                .iter()
+                .zip(&accel)
+                .map(|(s, a)| Step::new(s.0, a, s.2.map(Vector1::new))),
+        )
         .unwrap();
     assert_eq!(out.posteriors.len(), 60);
     // Step 3 has no measurement: its posterior is its prior.
@@ -486,4 +483,27 @@ fn per_call_noise_overrides_the_default() {
         &Matrix2::new(1e-3, 1e-4, 1e-4, 1e-2),
         "the default is kept"
     );
+}
+
+#[test]
+fn batch_steps_can_carry_their_own_noise() {
+    let accel = 0.0;
+    let q2 = Matrix2::new(0.5, 0.0, 0.0, 0.5);
+    let r2 = SMatrix::<f64, 1, 1>::from_element(0.2);
+    let steps = (0..5).map(|i| Step {
+        dt_s: 0.1,
+        input: &accel,
+        z: Some(Vector1::new(0.1 * i as f64)),
+        q: Some(q2),
+        r: Some(r2),
+    });
+    let mut a = cv_filter(SigmaPoints::PAPER);
+    let out = a.batch_filter(steps).unwrap();
+    let mut b = cv_filter(SigmaPoints::PAPER);
+    for i in 0..5 {
+        b.predict_with(0.1, &accel, Some(&q2)).unwrap();
+        b.update_with(&Vector1::new(0.1 * i as f64), Some(&r2))
+            .unwrap();
+    }
+    assert_eq!(out.posteriors.last().unwrap().x, *b.x());
 }

@@ -113,3 +113,58 @@ fn numbers_are_written_with_17_significant_digits() {
     assert_eq!(replay::format_g17(1e20), "1e+20");
     assert_eq!(replay::format_g17(0.0), "0");
 }
+
+#[test]
+fn headers_with_a_bom_or_quotes_read_and_duplicates_are_errors() {
+    let (text, _) = with_times(5, false);
+    let bom = format!("\u{feff}{}", text.replacen("k,", "\"k\",", 1));
+    let rows = replay::read_input(BufReader::new(bom.as_bytes()), "bom.csv").unwrap();
+    assert_eq!(rows.len(), 5);
+    let duplicate = text.replacen(",note", ",k", 1);
+    let err = replay::read_input(BufReader::new(duplicate.as_bytes()), "dup.csv")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("column \"k\": the column appears twice"),
+        "{err}"
+    );
+    let huge_k = SCENARIO.replacen("\n1,", "\n1e30,", 1);
+    let err = replay::read_input(BufReader::new(huge_k.as_bytes()), "k.csv")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("row 3, column \"k\""), "{err}");
+}
+
+#[test]
+fn a_failing_step_names_its_k_and_changes_no_body() {
+    let mut rows = replay::read_input(BufReader::new(SCENARIO.as_bytes()), "s.csv").unwrap();
+    rows.truncate(6);
+    rows[4].omega_radps[1][0] = 1e300; // finite, but its prediction overflows
+    let err = replay::run(TrackerModel::Paper, &rows)
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with("step k = 4: "), "{err}");
+    let mut tracker = Tracker::new(TrackerModel::Paper, &rows[0].z).unwrap();
+    for row in &rows[1..4] {
+        tracker.step(1.0 / 30.0, &row.omega_radps, &row.z).unwrap();
+    }
+    let before = tracker.bodies();
+    assert!(
+        tracker
+            .step(1.0 / 30.0, &rows[4].omega_radps, &rows[4].z)
+            .is_err()
+    );
+    assert_eq!(tracker.bodies(), before);
+    // And the tracker goes on from there.
+    tracker
+        .step(1.0 / 30.0, &rows[5].omega_radps, &rows[5].z)
+        .unwrap();
+}
+
+#[test]
+fn small_numbers_use_the_exponent_form_like_c() {
+    assert_eq!(replay::format_g17(1e-5), "1.0000000000000001e-05");
+    assert_eq!(replay::format_g17(1e-4), "0.0001");
+    assert_eq!(replay::format_g17(1e17), "1e+17");
+    assert_eq!(replay::format_g17(12345678901234567.0), "12345678901234568");
+}
