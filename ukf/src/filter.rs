@@ -246,28 +246,26 @@ where
         )?;
         *repairs += u64::from(repaired);
         out.clear();
-        let checked = |i: usize, v: SVector<f64, N>| match first_non_finite(v.as_slice().iter()) {
-            Some(index) => Err(Error::NonFiniteModelOutput {
-                function: "state_add",
-                sigma: i,
-                index,
-            }),
-            None => Ok(v),
-        };
         if weights.simplex_offsets.is_empty() {
             out.push(*x);
             for k in 0..D {
-                out.push(checked(
-                    k + 1,
-                    model.state_add(x, &l.column(k).into_owned()),
-                )?);
+                out.push(model.state_add(x, &l.column(k).into_owned()));
             }
             for k in 0..D {
-                out.push(checked(D + k + 1, model.state_add(x, &(-l.column(k))))?);
+                out.push(model.state_add(x, &(-l.column(k))));
             }
         } else {
             for u in &weights.simplex_offsets {
-                out.push(checked(out.len(), model.state_add(x, &(l * u)))?);
+                out.push(model.state_add(x, &(l * u)));
+            }
+        }
+        for (sigma, s) in out.iter().enumerate() {
+            if let Some(index) = first_non_finite(s.as_slice().iter()) {
+                return Err(Error::NonFiniteModelOutput {
+                    function: "state_add",
+                    sigma,
+                    index,
+                });
             }
         }
         Ok(())
