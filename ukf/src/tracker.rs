@@ -293,6 +293,35 @@ impl Default for QuaternionParams {
 }
 
 impl QuaternionParams {
+    /// One body's initial covariance (tangent order `[dp, dv, dtheta, dw]`): the measurement
+    /// variances for position and orientation, the initial velocity variances.
+    #[must_use]
+    pub fn initial_covariance(&self) -> SMatrix<f64, 12, 12> {
+        let (p_var, r_var) = (
+            self.position_noise_m.powi(2),
+            self.orientation_noise_rad.powi(2),
+        );
+        SMatrix::from_diagonal(&SVector::<f64, 12>::from_iterator(
+            [p_var; 3]
+                .into_iter()
+                .chain([self.initial_velocity_std_mps.powi(2); 3])
+                .chain([r_var; 3])
+                .chain([self.initial_angular_velocity_std_radps.powi(2); 3]),
+        ))
+    }
+
+    /// One body's measurement noise (tangent order `[dp, dtheta]`).
+    #[must_use]
+    pub fn measurement_noise(&self) -> SMatrix<f64, 6, 6> {
+        let (p_var, r_var) = (
+            self.position_noise_m.powi(2),
+            self.orientation_noise_rad.powi(2),
+        );
+        SMatrix::from_diagonal(&SVector::<f64, 6>::from([
+            p_var, p_var, p_var, r_var, r_var, r_var,
+        ]))
+    }
+
     /// The discrete process noise of one body over `dt_s` (12 x 12, tangent order
     /// `[dp, dv, dtheta, dw]`): each axis is a continuous white-noise acceleration model,
     /// `sigma^2 [[dt^3/3, dt^2/2], [dt^2/2, dt]]` (Bar-Shalom et al. 2001, 6.2.2).
@@ -635,18 +664,7 @@ impl Tracker {
                 });
             }
         }
-        let p_var = params.position_noise_m.powi(2);
-        let r_var = params.orientation_noise_rad.powi(2);
-        let p0 = SMatrix::<f64, 12, 12>::from_diagonal(&SVector::<f64, 12>::from_iterator(
-            [p_var; 3]
-                .into_iter()
-                .chain([params.initial_velocity_std_mps.powi(2); 3])
-                .chain([r_var; 3])
-                .chain([params.initial_angular_velocity_std_radps.powi(2); 3]),
-        ));
-        let r = SMatrix::<f64, 6, 6>::from_diagonal(&SVector::<f64, 6>::new(
-            p_var, p_var, p_var, r_var, r_var, r_var,
-        ));
+        let (p0, r) = (params.initial_covariance(), params.measurement_noise());
         let config = UkfConfig {
             points: params.points,
             sqrt: params.sqrt,

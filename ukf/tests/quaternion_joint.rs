@@ -87,18 +87,7 @@ fn per_body_filters_match_the_joint_filter() {
     let mut tracker = Tracker::quaternion(&s.rows[0].z, params).unwrap();
 
     // The joint filter, built from the same per-body pieces.
-    let p_var = params.position_noise_m.powi(2);
-    let r_var = params.orientation_noise_rad.powi(2);
-    let p0_body = SMatrix::<f64, 12, 12>::from_diagonal(&SVector::<f64, 12>::from_iterator(
-        [p_var; 3]
-            .into_iter()
-            .chain([params.initial_velocity_std_mps.powi(2); 3])
-            .chain([r_var; 3])
-            .chain([params.initial_angular_velocity_std_radps.powi(2); 3]),
-    ));
-    let r_body = SMatrix::<f64, 6, 6>::from_diagonal(&SVector::<f64, 6>::from([
-        p_var, p_var, p_var, r_var, r_var, r_var,
-    ]));
+    let (p0_body, r_body) = (params.initial_covariance(), params.measurement_noise());
     let x0 = join::<39, 13>([0, 1, 2].map(|b| {
         let z = s.rows[0].z[b];
         let [px, py, pz] = z.position_m;
