@@ -461,8 +461,8 @@ where
         let mut smoothed = posteriors.to_vec();
         let mut sigmas = Vec::with_capacity(count);
         let mut propagated = Vec::with_capacity(count);
-        let mut dx_f = vec![SVector::<f64, D>::zeros(); count];
-        let mut dx_s = vec![SVector::<f64, D>::zeros(); count];
+        let mut dx_f = Residuals::<D>::new(count);
+        let mut dx_s = Residuals::<D>::new(count);
         let mut repairs = 0;
         for k in (0..posteriors.len().saturating_sub(1)).rev() {
             let (Some(filtered), Some(next_step)) = (posteriors.get(k), steps.get(k + 1)) else {
@@ -491,26 +491,31 @@ where
                 propagated.push(f);
             }
             let xb = self.model.state_mean(&propagated, &self.weights.wm);
-            for (d, f) in dx_f.iter_mut().zip(&propagated) {
-                *d = self.model.state_residual(f, &xb);
+            let wc = &self.weights.wc;
+            for (i, ((f, s), &w)) in propagated.iter().zip(&sigmas).zip(wc).enumerate() {
+                dx_f.set(i, &self.model.state_residual(f, &xb), w);
+                dx_s.set(i, &self.model.state_residual(s, &filtered.x), w);
             }
-            for (d, s) in dx_s.iter_mut().zip(&sigmas) {
-                *d = self.model.state_residual(s, &filtered.x);
-            }
-            let pb = weighted_outer(&dx_f, &dx_f, &self.weights.wc) + next_step.q.unwrap_or(self.q);
-            let c = weighted_outer(&dx_s, &dx_f, &self.weights.wc);
-            let pb_inv = invert_spd(&pb).ok_or(Error::NotPositiveDefinite {
-                which: "smoother predicted covariance",
-            })?;
-            let g = c * pb_inv;
+            let pb = dx_f.covariance_with(&dx_f) + next_step.q.unwrap_or(self.q);
+            let c = dx_s.covariance_with(&dx_f);
+            // The smoother gain G = C Pb^-1 is solved as the filter's gain is.
+            let g = solve_gain_transposed(&pb, &c)
+                .ok_or(Error::NotPositiveDefinite {
+                    which: "smoother predicted covariance",
+                })?
+                .transpose();
             let x = self
                 .model
                 .state_add(&filtered.x, &(g * self.model.state_residual(&next.x, &xb)));
             let p = filtered.p + g * (next.p - pb) * g.transpose();
-            if first_non_finite(x.as_slice().iter().chain(p.as_slice().iter())).is_some() {
-                return Err(Error::NonFinite {
-                    what: "smoothed estimate",
-                    index: k,
+            if let Some(index) = first_non_finite(x.as_slice().iter().chain(p.as_slice().iter())) {
+                let source = Box::new(Error::NonFinite {
+                    what: "smoothed estimate (x, then P by columns)",
+                    index,
+                });
+                return Err(Error::AtStep {
+                    k: i64::try_from(k).unwrap_or(i64::MAX),
+                    source,
                 });
             }
             if let Some(slot) = smoothed.get_mut(k) {
@@ -519,20 +524,6 @@ where
         }
         Ok(smoothed)
     }
-}
-
-/// `sum_i w_i a_i b_i^T`.
-#[inline]
-fn weighted_outer<const R: usize, const C: usize>(
-    a: &[SVector<f64, R>],
-    b: &[SVector<f64, C>],
-    w: &[f64],
-) -> SMatrix<f64, R, C> {
-    let mut m = SMatrix::<f64, R, C>::zeros();
-    for ((ai, bi), &wi) in a.iter().zip(b).zip(w) {
-        m.ger(wi, ai, bi, 1.0);
-    }
-    m
 }
 
 /// Below this many multiply-adds the gain solve and the covariance update use nalgebra's
@@ -616,13 +607,4 @@ fn solve_gain_transposed<const D: usize, const E: usize>(
         None => kt = s.try_inverse()? * kt,
     }
     Some(kt).filter(|k| k.as_slice().iter().all(|v| v.is_finite()))
-}
-
-/// The inverse of a symmetric positive-definite matrix by Cholesky, falling back to LU for a
-/// matrix that is invertible but not numerically SPD.
-fn invert_spd<const K: usize>(s: &SMatrix<f64, K, K>) -> Option<SMatrix<f64, K, K>> {
-    s.cholesky()
-        .map(|c| c.inverse())
-        .or_else(|| s.try_inverse())
-        .filter(|m| m.as_slice().iter().all(|v| v.is_finite()))
 }
