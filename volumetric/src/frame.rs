@@ -1,0 +1,257 @@
+//! Depth images and parcel regions (masks and bounding boxes), borrowed from the caller.
+
+use crate::error::{Result, VolumetricError};
+
+/// The depth samples of a frame, aligned to the colour image. Zero means "no data".
+#[derive(Debug, Clone, Copy)]
+enum Samples<'a> {
+    Z16 { data: &'a [u16], depth_scale_m: f64 },
+    Metres(&'a [f32]),
+}
+
+/// A borrowed depth image: RealSense z16 units with a depth scale, or `f32` metres.
+///
+/// Rows may be padded (`stride` elements apart). Zero, negative, NaN or infinite samples
+/// mean "no data" and are never used.
+#[derive(Debug, Clone, Copy)]
+pub struct DepthImage<'a> {
+    samples: Samples<'a>,
+    width: u32,
+    height: u32,
+    stride: usize,
+}
+
+fn check_buffer(
+    what: &'static str,
+    len: usize,
+    width: u32,
+    height: u32,
+    stride: usize,
+) -> Result<()> {
+    let err = || VolumetricError::BufferSize {
+        what,
+        len,
+        width,
+        height,
+        stride,
+    };
+    if width == 0 || height == 0 || stride < width as usize {
+        return Err(err());
+    }
+    let needed = stride
+        .checked_mul(height as usize - 1)
+        .and_then(|n| n.checked_add(width as usize))
+        .ok_or_else(err)?;
+    if len < needed {
+        return Err(err());
+    }
+    Ok(())
+}
+
+impl<'a> DepthImage<'a> {
+    /// RealSense z16 depth: `depth_m = unit * depth_scale_m` (0.001 for a D435 by default).
+    pub fn z16(data: &'a [u16], width: u32, height: u32, depth_scale_m: f64) -> Result<Self> {
+        Self::z16_with_stride(data, width, height, width as usize, depth_scale_m)
+    }
+
+    /// z16 depth whose rows start `stride` elements apart.
+    pub fn z16_with_stride(
+        data: &'a [u16],
+        width: u32,
+        height: u32,
+        stride: usize,
+        depth_scale_m: f64,
+    ) -> Result<Self> {
+        check_buffer("depth", data.len(), width, height, stride)?;
+        if !(depth_scale_m.is_finite() && depth_scale_m > 0.0) {
+            return Err(VolumetricError::DepthScale(depth_scale_m));
+        }
+        Ok(Self {
+            samples: Samples::Z16 {
+                data,
+                depth_scale_m,
+            },
+            width,
+            height,
+            stride,
+        })
+    }
+
+    /// Depth already in metres.
+    pub fn metres(data: &'a [f32], width: u32, height: u32) -> Result<Self> {
+        Self::metres_with_stride(data, width, height, width as usize)
+    }
+
+    /// Depth in metres whose rows start `stride` elements apart.
+    pub fn metres_with_stride(
+        data: &'a [f32],
+        width: u32,
+        height: u32,
+        stride: usize,
+    ) -> Result<Self> {
+        check_buffer("depth", data.len(), width, height, stride)?;
+        Ok(Self {
+            samples: Samples::Metres(data),
+            width,
+            height,
+            stride,
+        })
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The depth in metres at column `x`, row `y`, or `None` where there is no data (or the
+    /// pixel is outside the image).
+    #[inline]
+    pub fn depth_m(&self, x: u32, y: u32) -> Option<f64> {
+        if x >= self.width || y >= self.height {
+            return None;
+        }
+        let i = y as usize * self.stride + x as usize;
+        let d = match self.samples {
+            Samples::Z16 {
+                data,
+                depth_scale_m,
+            } => f64::from(*data.get(i)?) * depth_scale_m,
+            Samples::Metres(data) => f64::from(*data.get(i)?),
+        };
+        (d.is_finite() && d > 0.0).then_some(d)
+    }
+
+    /// The size of one depth unit in metres (the quantisation step): the depth scale for
+    /// z16, zero for `f32` metres.
+    pub fn quantum_m(&self) -> f64 {
+        match self.samples {
+            Samples::Z16 { depth_scale_m, .. } => depth_scale_m,
+            Samples::Metres(_) => 0.0,
+        }
+    }
+}
+
+/// A pixel rectangle: columns `x..x + width`, rows `y..y + height`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct PixelBox {
+    /// Left column.
+    pub x: u32,
+    /// Top row.
+    pub y: u32,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+impl PixelBox {
+    /// Checks the box is non-empty and inside a `width` x `height` image.
+    pub fn validate(&self, image_width: u32, image_height: u32) -> Result<()> {
+        let inside = self.width > 0
+            && self.height > 0
+            && u64::from(self.x) + u64::from(self.width) <= u64::from(image_width)
+            && u64::from(self.y) + u64::from(self.height) <= u64::from(image_height);
+        if inside {
+            Ok(())
+        } else {
+            Err(VolumetricError::BoundingBox {
+                x: self.x,
+                y: self.y,
+                width: self.width,
+                height: self.height,
+                image_width,
+                image_height,
+            })
+        }
+    }
+}
+
+/// A borrowed instance mask: non-zero bytes are the parcel.
+#[derive(Debug, Clone, Copy)]
+pub struct Mask<'a> {
+    data: &'a [u8],
+    width: u32,
+    height: u32,
+    stride: usize,
+}
+
+impl<'a> Mask<'a> {
+    /// A `width` x `height` mask, one byte per pixel, rows packed.
+    pub fn new(data: &'a [u8], width: u32, height: u32) -> Result<Self> {
+        Self::with_stride(data, width, height, width as usize)
+    }
+
+    /// A mask whose rows start `stride` bytes apart.
+    pub fn with_stride(data: &'a [u8], width: u32, height: u32, stride: usize) -> Result<Self> {
+        check_buffer("mask", data.len(), width, height, stride)?;
+        Ok(Self {
+            data,
+            width,
+            height,
+            stride,
+        })
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Whether the pixel at column `x`, row `y` is parcel (false outside the image).
+    #[inline]
+    pub fn contains(&self, x: u32, y: u32) -> bool {
+        x < self.width
+            && y < self.height
+            && self
+                .data
+                .get(y as usize * self.stride + x as usize)
+                .is_some_and(|&b| b != 0)
+    }
+
+    /// The smallest box holding every parcel pixel, or `None` for an empty mask.
+    pub fn bounding_box(&self) -> Option<PixelBox> {
+        let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0u32, 0u32);
+        for y in 0..self.height {
+            let row_start = y as usize * self.stride;
+            let Some(row) = self.data.get(row_start..row_start + self.width as usize) else {
+                continue;
+            };
+            let Some(first) = row.iter().position(|&b| b != 0) else {
+                continue;
+            };
+            let last = row.iter().rposition(|&b| b != 0).unwrap_or(first);
+            x0 = x0.min(first as u32);
+            x1 = x1.max(last as u32);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+        (x0 <= x1).then(|| PixelBox {
+            x: x0,
+            y: y0,
+            width: x1 - x0 + 1,
+            height: y1 - y0 + 1,
+        })
+    }
+}
+
+/// Where the parcel is in the image: its instance mask, or only its bounding box.
+#[derive(Debug, Clone, Copy)]
+pub enum Region<'a> {
+    /// The parcel's instance mask (from segmentation). Preferred: the footprint is measured
+    /// from its outline.
+    Mask(Mask<'a>),
+    /// Only a bounding box: the parcel is taken as the pixels in the box that stand above the
+    /// support plane.
+    Box(PixelBox),
+}
