@@ -196,6 +196,10 @@ pub struct Estimate {
 pub struct Estimator {
     config: Config,
     scratch: Scratch,
+    /// Undistorted normalised coordinates of every pixel, for the intrinsics they were made
+    /// with (only for distorted intrinsics: librealsense's ten-iteration undistortion is the
+    /// costliest step otherwise).
+    rays: Option<(Intrinsics, Vec<[f32; 2]>)>,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -227,16 +231,12 @@ struct Window {
     height: u32,
 }
 
-impl Window {
-    fn len(&self) -> usize {
-        self.width as usize * self.height as usize
-    }
-}
-
 const FAR: u16 = u16::MAX;
 
 /// Chessboard distance from every pixel to the nearest pixel where `source` is true, two
-/// passes; pixels outside the window count as sources when `outside_is_source`.
+/// passes over a buffer padded by one pixel; pixels outside the window count as sources when
+/// `outside_is_source`. The result is row-major with stride `w + 2`, pixel `(x, y)` at
+/// `(y + 1) * (w + 2) + x + 1`.
 fn chessboard_distance(
     source: impl Fn(usize) -> bool,
     w: usize,
@@ -244,48 +244,45 @@ fn chessboard_distance(
     outside_is_source: bool,
     out: &mut Vec<u16>,
 ) {
-    out.clear();
-    out.extend((0..w * h).map(|i| if source(i) { 0 } else { FAR }));
+    let pw = w + 2;
     let edge = if outside_is_source { 0 } else { FAR };
-    let get = |out: &[u16], x: i64, y: i64| -> u16 {
-        if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
-            edge
-        } else {
-            out.get(y as usize * w + x as usize).copied().unwrap_or(FAR)
-        }
-    };
-    for y in 0..h as i64 {
-        for x in 0..w as i64 {
-            let m = [
-                get(out, x - 1, y),
-                get(out, x - 1, y - 1),
-                get(out, x, y - 1),
-                get(out, x + 1, y - 1),
-            ]
-            .into_iter()
-            .min()
-            .unwrap_or(FAR)
-            .saturating_add(1);
-            if let Some(d) = out.get_mut(y as usize * w + x as usize) {
-                *d = (*d).min(m);
-            }
+    out.clear();
+    out.resize(pw * (h + 2), edge);
+    for (y, row) in out.chunks_exact_mut(pw).skip(1).take(h).enumerate() {
+        for (x, d) in row.iter_mut().skip(1).take(w).enumerate() {
+            *d = if source(y * w + x) { 0 } else { FAR };
         }
     }
-    for y in (0..h as i64).rev() {
-        for x in (0..w as i64).rev() {
-            let m = [
-                get(out, x + 1, y),
-                get(out, x + 1, y + 1),
-                get(out, x, y + 1),
-                get(out, x - 1, y + 1),
-            ]
-            .into_iter()
-            .min()
-            .unwrap_or(FAR)
-            .saturating_add(1);
-            if let Some(d) = out.get_mut(y as usize * w + x as usize) {
-                *d = (*d).min(m);
-            }
+    for y in 1..=h {
+        let (above, rest) = out.split_at_mut(y * pw);
+        let (Some(prev), Some(cur)) = (above.get((y - 1) * pw..), rest.get_mut(..pw)) else {
+            continue;
+        };
+        let mut left = cur.first().copied().unwrap_or(edge);
+        for (c, p) in cur.iter_mut().skip(1).take(w).zip(prev.windows(3)) {
+            let &[a, b, d] = p else { continue };
+            let m = left.min(a).min(b).min(d).saturating_add(1);
+            *c = (*c).min(m);
+            left = *c;
+        }
+    }
+    for y in (1..=h).rev() {
+        let (head, below) = out.split_at_mut((y + 1) * pw);
+        let (Some(cur), Some(next)) = (head.get_mut(y * pw..), below.get(..pw)) else {
+            continue;
+        };
+        let mut right = cur.last().copied().unwrap_or(edge);
+        for (c, p) in cur
+            .iter_mut()
+            .rev()
+            .skip(1)
+            .take(w)
+            .zip(next.windows(3).rev())
+        {
+            let &[a, b, d] = p else { continue };
+            let m = right.min(a).min(b).min(d).saturating_add(1);
+            *c = (*c).min(m);
+            right = *c;
         }
     }
 }
@@ -299,14 +296,20 @@ fn median(values: &mut [f64]) -> Option<f64> {
     Some(*m)
 }
 
-/// Mean and standard deviation of the central 80 % of `values` (sorted in place).
+/// Mean and standard deviation of the central 80 % of `values` (reordered in place).
 fn trimmed_mean_std(values: &mut [f64]) -> Option<(f64, f64)> {
     if values.is_empty() {
         return None;
     }
-    values.sort_unstable_by(f64::total_cmp);
-    let cut = values.len() / 10;
-    let kept = values.get(cut..values.len() - cut)?;
+    let n = values.len();
+    let cut = n / 10;
+    if cut > 0 {
+        values.select_nth_unstable_by(cut, f64::total_cmp);
+        let upper = values.get_mut(cut..)?;
+        let k = upper.len() - cut - 1;
+        upper.select_nth_unstable_by(k, f64::total_cmp);
+    }
+    let kept = values.get(cut..n - cut)?;
     let n = kept.len() as f64;
     let mean = kept.iter().sum::<f64>() / n;
     let var = kept.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0).max(1.0);
@@ -322,6 +325,7 @@ impl Estimator {
         Ok(Self {
             config,
             scratch: Scratch::default(),
+            rays: None,
         })
     }
 
@@ -493,17 +497,45 @@ impl Estimator {
             height: (bbox.y + bbox.height + margin).min(ih) - y0,
         };
         let (ww, wh) = (win.width as usize, win.height as usize);
-        let pixel = |i: usize| (win.x0 + (i % ww) as u32, win.y0 + (i / ww) as u32);
+        // Window pixels in row-major order: (window index, padded index, image x, image y).
+        let pixels = move || {
+            (0..wh).flat_map(move |wy| {
+                (0..ww).map(move |wx| {
+                    (
+                        wy * ww + wx,
+                        (wy + 1) * (ww + 2) + wx + 1,
+                        win.x0 + wx as u32,
+                        win.y0 + wy as u32,
+                    )
+                })
+            })
+        };
         let undistorted = intr.model == Distortion::None || intr.coeffs.iter().all(|c| *c == 0.0);
+        if !undistorted
+            && self
+                .rays
+                .as_ref()
+                .is_none_or(|(made_for, _)| made_for != intr)
+        {
+            let table = (0..ih)
+                .flat_map(|y| (0..iw).map(move |x| intr.undistort([x as f32, y as f32])))
+                .collect();
+            self.rays = Some((*intr, table));
+        }
+        let table = if undistorted {
+            None
+        } else {
+            self.rays.as_ref().map(|(_, t)| t.as_slice())
+        };
         let ray_at = |x: u32, y: u32| -> [f64; 3] {
-            if undistorted {
-                [
+            match table.and_then(|t| t.get(y as usize * iw as usize + x as usize)) {
+                Some(&[rx, ry]) => [f64::from(rx), f64::from(ry), 1.0],
+                None if undistorted => [
                     f64::from((x as f32 - intr.ppx) / intr.fx),
                     f64::from((y as f32 - intr.ppy) / intr.fy),
                     1.0,
-                ]
-            } else {
-                intr.ray([x as f32, y as f32])
+                ],
+                None => intr.ray([x as f32, y as f32]),
             }
         };
 
@@ -511,12 +543,10 @@ impl Estimator {
         let s = &mut self.scratch;
         s.inside.clear();
         match region {
-            Region::Mask(mask) => s.inside.extend((0..win.len()).map(|i| {
-                let (x, y) = pixel(i);
-                mask.contains(x, y)
-            })),
-            Region::Box(b) => s.inside.extend((0..win.len()).map(|i| {
-                let (x, y) = pixel(i);
+            Region::Mask(mask) => s
+                .inside
+                .extend(pixels().map(|(_, _, x, y)| mask.contains(x, y))),
+            Region::Box(b) => s.inside.extend(pixels().map(|(_, _, x, y)| {
                 x >= b.x && x < b.x + b.width && y >= b.y && y < b.y + b.height
             })),
         }
@@ -531,9 +561,9 @@ impl Estimator {
             &mut s.dist_in,
         );
         s.ring.clear();
-        for (i, &d) in s.dist_in.iter().enumerate() {
+        for (_, pi, x, y) in pixels() {
+            let d = s.dist_in.get(pi).copied().unwrap_or(FAR);
             if d > cfg.ring_gap_px as u16 && d <= (cfg.ring_gap_px + cfg.ring_width_px) as u16 {
-                let (x, y) = pixel(i);
                 if let Some(z) = depth.depth_m(x, y) {
                     let r = ray_at(x, y);
                     s.ring.push([r[0] * z, r[1] * z, z]);
@@ -563,8 +593,7 @@ impl Estimator {
 
         // For a bounding box, the parcel is what stands above the plane inside the box.
         if let Region::Box(_) = region {
-            for i in 0..win.len() {
-                let (x, y) = pixel(i);
+            for (i, _, x, y) in pixels() {
                 let keep = s.inside.get(i).copied().unwrap_or(false)
                     && depth.depth_m(x, y).is_some_and(|z| {
                         let r = ray_at(x, y);
@@ -592,11 +621,11 @@ impl Estimator {
         // Heights of the eroded parcel pixels, and the outline rays.
         s.top.clear();
         s.boundary.clear();
-        for (i, &d) in s.dist_out.iter().enumerate() {
+        for (_, pi, x, y) in pixels() {
+            let d = s.dist_out.get(pi).copied().unwrap_or(0);
             if d == 0 {
                 continue;
             }
-            let (x, y) = pixel(i);
             if d == 1 {
                 s.boundary.push(ray_at(x, y));
             }
@@ -622,9 +651,12 @@ impl Estimator {
 
         // First top height: the highest dense layer of heights (median mode seeking from the
         // 90th percentile, in a window of the depth noise).
+        // A strided subsample of at most 2048 pixels is plenty to find the layer.
+        let stride = s.top.len().div_ceil(2048).max(1);
         s.heights.clear();
-        s.heights.extend(s.top.iter().map(|t| t.height_m));
-        let mut depths: Vec<f64> = s.top.iter().map(|t| t.depth_m).collect();
+        s.heights
+            .extend(s.top.iter().step_by(stride).map(|t| t.height_m));
+        let mut depths: Vec<f64> = s.top.iter().step_by(stride).map(|t| t.depth_m).collect();
         let z_top = median(&mut depths).unwrap_or(1.0);
         let window = (3.0 * cfg.noise.sigma_m(z_top)).max(0.01);
         let k90 = (s.heights.len() * 9) / 10;

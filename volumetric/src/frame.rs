@@ -227,7 +227,7 @@ impl<'a> Mask<'a> {
             let Some(row) = self.data.get(row_start..row_start + self.width as usize) else {
                 continue;
             };
-            let Some(first) = row.iter().position(|&b| b != 0) else {
+            let Some(first) = first_nonzero(row) else {
                 continue;
             };
             let last = row.iter().rposition(|&b| b != 0).unwrap_or(first);
@@ -243,6 +243,24 @@ impl<'a> Mask<'a> {
             height: y1 - y0 + 1,
         })
     }
+}
+
+/// The index of the first non-zero byte, skipping zero runs sixteen bytes at a time.
+fn first_nonzero(row: &[u8]) -> Option<usize> {
+    let mut chunks = row.chunks_exact(16);
+    let mut offset = 0;
+    for chunk in &mut chunks {
+        let word = u128::from_ne_bytes(<[u8; 16]>::try_from(chunk).unwrap_or([0; 16]));
+        if word != 0 {
+            return chunk.iter().position(|&b| b != 0).map(|i| offset + i);
+        }
+        offset += 16;
+    }
+    chunks
+        .remainder()
+        .iter()
+        .position(|&b| b != 0)
+        .map(|i| offset + i)
 }
 
 /// Where the parcel is in the image: its instance mask, or only its bounding box.

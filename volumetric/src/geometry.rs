@@ -247,7 +247,7 @@ fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 /// The convex hull, counter-clockwise, without repeated or collinear points (Andrew's
 /// monotone chain). Sorts `points` in place.
 pub fn convex_hull(points: &mut [[f64; 2]]) -> Vec<[f64; 2]> {
-    points.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    points.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     if points.len() < 3 {
         return points.to_vec();
     }
