@@ -41,7 +41,7 @@ pub struct Grid {
 
 impl Grid {
     /// The grid: sides 15, 30, 45 and 60 cm, distances 0.8 to 2.0 m in 0.3 m steps,
-    /// cameras straight down and tilted by 30 degrees, yaws 0 and 25 degrees (1,600 cases).
+    /// cameras straight down and tilted by 30 degrees, yaws 0 and 25 degrees (800 cases).
     pub fn full() -> Self {
         Self {
             sides_m: vec![0.15, 0.30, 0.45, 0.60],

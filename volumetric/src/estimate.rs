@@ -563,11 +563,12 @@ impl Estimator {
         s.ring.clear();
         for (_, pi, x, y) in pixels() {
             let d = s.dist_in.get(pi).copied().unwrap_or(FAR);
-            if d > cfg.ring_gap_px as u16 && d <= (cfg.ring_gap_px + cfg.ring_width_px) as u16 {
-                if let Some(z) = depth.depth_m(x, y) {
-                    let r = ray_at(x, y);
-                    s.ring.push([r[0] * z, r[1] * z, z]);
-                }
+            if d > cfg.ring_gap_px as u16
+                && d <= (cfg.ring_gap_px + cfg.ring_width_px) as u16
+                && let Some(z) = depth.depth_m(x, y)
+            {
+                let r = ray_at(x, y);
+                s.ring.push([r[0] * z, r[1] * z, z]);
             }
         }
         let (plane, fitted): (Plane, Option<FittedPlane>) = match cfg.support_plane {

@@ -20,8 +20,8 @@ fn camera(model: &str, coeffs: [f32; 5]) -> Intrinsics {
         height: 480,
         ppx: 321.4375,
         ppy: 238.8125,
-        fx: 615.2734375,
-        fy: 614.9921875,
+        fx: 615.0 + 35.0 / 128.0,  // 615.2734375, exact in f32
+        fy: 614.0 + 127.0 / 128.0, // 614.9921875
         model,
         coeffs,
     }
