@@ -144,9 +144,8 @@ pub fn scene(case: &Case, noise: DepthNoise) -> Result<Scene> {
     })
 }
 
-/// Renders and measures one case in `mode` (paper mode gets `Dmax` = the true distance to
-/// the floor along the optical axis through the box's centre... the camera-frame depth of
-/// the floor under the box centre).
+/// Renders and measures one case in `mode`. Paper mode gets the true `Dmax`: the
+/// camera-frame depth of the floor point under the box's centre.
 pub fn run_case(case: &Case, noise: DepthNoise, mode: Mode) -> Result<Outcome> {
     let scene = scene(case, noise)?;
     let frame = scene.render()?;

@@ -877,10 +877,9 @@ fn silhouette_area_px(
                     + c[1] * v.get(k).copied().unwrap_or(0.0)
                     + h * n.get(k).copied().unwrap_or(0.0)
             });
-            if p[2] <= 0.0 {
+            let Some(px) = intr.try_project([p[0] as f32, p[1] as f32, p[2] as f32]) else {
                 return f64::NAN;
-            }
-            let px = intr.project([p[0] as f32, p[1] as f32, p[2] as f32]);
+            };
             pts.push([f64::from(px[0]), f64::from(px[1])]);
         }
     }

@@ -199,7 +199,9 @@ impl Intrinsics {
     }
 
     /// The pixel at which the camera-frame point `point_m` is seen:
-    /// `rs2_project_point_to_pixel`. The point must be in front of the camera (z > 0).
+    /// `rs2_project_point_to_pixel`. The point must be in front of the camera (z > 0): like
+    /// librealsense, this does not check, and z = 0 gives non-finite pixels. Use
+    /// [`Intrinsics::try_project`] for points that may be behind the camera.
     pub fn project(&self, point_m: [f32; 3]) -> [f32; 2] {
         let c = &self.coeffs;
         let mut x = point_m[0] / point_m[2];
@@ -228,6 +230,16 @@ impl Intrinsics {
             }
         }
         [x * self.fx + self.ppx, y * self.fy + self.ppy]
+    }
+
+    /// [`Intrinsics::project`] for a point in front of the camera with a finite result, else
+    /// `None`.
+    pub fn try_project(&self, point_m: [f32; 3]) -> Option<[f32; 2]> {
+        if point_m[2].is_nan() || point_m[2] <= 0.0 {
+            return None;
+        }
+        let p = self.project(point_m);
+        p.iter().all(|c| c.is_finite()).then_some(p)
     }
 
     /// The viewing ray through `pixel` as an `f64` direction with z = 1 (camera frame).

@@ -203,6 +203,12 @@ impl Scene {
         if !(self.depth_scale_m.is_finite() && self.depth_scale_m > 0.0) {
             return Err(VolumetricError::DepthScale(self.depth_scale_m));
         }
+        if self.boxes.len() >= usize::from(u16::MAX) {
+            return Err(VolumetricError::Scene(format!(
+                "{} boxes: at most 65534",
+                self.boxes.len()
+            )));
+        }
         for (i, b) in self.boxes.iter().enumerate() {
             if !b.size_m.iter().all(|s| s.is_finite() && *s > 0.0) {
                 return Err(VolumetricError::Scene(format!(

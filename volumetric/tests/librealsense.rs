@@ -111,3 +111,12 @@ fn deprojection_undoes_projection_for_brown_conrady() {
         );
     }
 }
+
+#[test]
+fn points_behind_the_camera_do_not_project() {
+    let intr = Intrinsics::d435_colour_640x480();
+    assert_eq!(intr.try_project([0.1, 0.2, 0.0]), None);
+    assert_eq!(intr.try_project([0.1, 0.2, -1.0]), None);
+    assert_eq!(intr.try_project([0.1, 0.2, f32::NAN]), None);
+    assert_eq!(intr.try_project([0.0, 0.0, 2.0]), Some([319.5, 239.5]));
+}
