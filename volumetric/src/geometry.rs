@@ -252,30 +252,30 @@ pub fn convex_hull(points: &mut [[f64; 2]]) -> Vec<[f64; 2]> {
         return points.to_vec();
     }
     let mut hull: Vec<[f64; 2]> = Vec::with_capacity(points.len() + 1);
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
-            Box::new(points.iter())
-        } else {
-            Box::new(points.iter().rev())
-        };
-        for &p in iter {
-            while hull.len() >= start + 2 {
-                let n = hull.len();
-                let (Some(&o), Some(&a)) = (hull.get(n - 2), hull.get(n - 1)) else {
-                    break;
-                };
-                if cross(o, a, p) <= 0.0 {
-                    hull.pop();
-                } else {
-                    break;
-                }
-            }
-            hull.push(p);
-        }
-        hull.pop();
-    }
+    chain(&mut hull, points.iter());
+    chain(&mut hull, points.iter().rev());
     hull
+}
+
+/// One half of the monotone chain: appends the turning points of `points` to `hull`, dropping
+/// the last one (it starts the other half).
+fn chain<'a>(hull: &mut Vec<[f64; 2]>, points: impl Iterator<Item = &'a [f64; 2]>) {
+    let start = hull.len();
+    for &p in points {
+        while hull.len() >= start + 2 {
+            let n = hull.len();
+            let (Some(&o), Some(&a)) = (hull.get(n - 2), hull.get(n - 1)) else {
+                break;
+            };
+            if cross(o, a, p) <= 0.0 {
+                hull.pop();
+            } else {
+                break;
+            }
+        }
+        hull.push(p);
+    }
+    hull.pop();
 }
 
 /// Signed area of a polygon (positive for counter-clockwise), square metres.
