@@ -668,13 +668,7 @@ impl Estimator {
         let mut h0 = *p90;
         let mut layer: Vec<f64> = Vec::with_capacity(s.heights.len());
         for _ in 0..6 {
-            layer.clear();
-            layer.extend(
-                s.heights
-                    .iter()
-                    .copied()
-                    .filter(|h| (h - h0).abs() <= window),
-            );
+            fill_layer(&mut layer, &s.heights, h0, window);
             match median(&mut layer) {
                 Some(m) => h0 = m,
                 None => break,
@@ -696,12 +690,8 @@ impl Estimator {
         let px_m = z_top / f64::from(intr.fx.min(intr.fy));
 
         // Footprint with the first height, then the top face inside it, then the height again.
-        let footprint0 = footprint(s, &plane, basis, foot, h0).ok_or(VolumetricError::Geometry(
-            "the parcel outline is degenerate",
-        ))?;
-        let rect0 = geometry::min_area_rectangle(&footprint0).ok_or(VolumetricError::Geometry(
-            "the parcel outline is degenerate",
-        ))?;
+        let (_, rect0) =
+            footprint_rectangle(s, &plane, basis, foot, h0).ok_or(DEGENERATE_OUTLINE)?;
         let shrink = (3.0 * px_m).max(0.1 * rect0.width);
         let inner = rect0.grown(-shrink);
         let top_plane = plane.raised(h0);
@@ -717,23 +707,13 @@ impl Estimator {
             }
         }
         if layer.len() < cfg.min_parcel_pixels {
-            layer.clear();
-            layer.extend(
-                s.heights
-                    .iter()
-                    .copied()
-                    .filter(|h| (h - h0).abs() <= window),
-            );
+            fill_layer(&mut layer, &s.heights, h0, window);
         }
         let used = layer.len();
         let (height, height_std) =
             trimmed_mean_std(&mut layer).ok_or(VolumetricError::Geometry("no top surface"))?;
-        let polygon = footprint(s, &plane, basis, foot, height).ok_or(
-            VolumetricError::Geometry("the parcel outline is degenerate"),
-        )?;
-        let rect = geometry::min_area_rectangle(&polygon).ok_or(VolumetricError::Geometry(
-            "the parcel outline is degenerate",
-        ))?;
+        let (polygon, rect) =
+            footprint_rectangle(s, &plane, basis, foot, height).ok_or(DEGENERATE_OUTLINE)?;
 
         // Pixel quantisation: the outline runs through boundary pixel centres, half a pixel
         // inside the true edge on average. Grow the rectangle until the box it describes
@@ -765,8 +745,8 @@ impl Estimator {
         let se_plane = fitted.map_or(0.0, |f| f.rms_m / (f.inliers as f64).sqrt());
         let sigma_h = se_top.hypot(se_plane);
         let mut volume_at = |h: f64| -> Option<f64> {
-            let poly = footprint(s, &plane, basis, foot, h)?;
-            let r = geometry::min_area_rectangle(&poly)?.grown(delta);
+            let (_, r) = footprint_rectangle(s, &plane, basis, foot, h)?;
+            let r = r.grown(delta);
             Some(r.length * r.width * h)
         };
         let hi = volume_at(height + sigma_h);
@@ -822,6 +802,33 @@ fn polygon_perimeter(polygon: &[[f64; 2]]) -> f64 {
         .filter_map(|i| Some((polygon.get(i)?, polygon.get((i + 1) % n)?)))
         .map(|(a, b)| (b[0] - a[0]).hypot(b[1] - a[1]))
         .sum()
+}
+
+const DEGENERATE_OUTLINE: VolumetricError =
+    VolumetricError::Geometry("the parcel outline is degenerate");
+
+/// Replaces `layer` with the `heights` within `window` of `centre`.
+fn fill_layer(layer: &mut Vec<f64>, heights: &[f64], centre: f64, window: f64) {
+    layer.clear();
+    layer.extend(
+        heights
+            .iter()
+            .copied()
+            .filter(|h| (h - centre).abs() <= window),
+    );
+}
+
+/// The footprint polygon for a top height and its minimum-area rectangle.
+fn footprint_rectangle(
+    s: &mut Scratch,
+    plane: &Plane,
+    basis: ([f64; 3], [f64; 3]),
+    foot: [f64; 3],
+    height_m: f64,
+) -> Option<(Vec<[f64; 2]>, Rectangle)> {
+    let polygon = footprint(s, plane, basis, foot, height_m)?;
+    let rect = geometry::min_area_rectangle(&polygon)?;
+    Some((polygon, rect))
 }
 
 /// The footprint for a top height: the outline rays met with the top plane and with the
