@@ -21,7 +21,7 @@
 //! | CheckBiomechanicsFatigue | `fatigue_level`, `fatigue_threshold` (default 0.6) | |
 //! | CheckParcelWeight | `parcel_weight_kg`, `weight_limit_kg` (default 16, the UR16e payload) | |
 //! | CheckSafety | `human_distance_m`, `safety_distance_m` (default 0.5) | |
-//! | GoHoming | `robot_pose`, `home_pose` (`x;y;z`, m), `home_tolerance_m`, `robot_feedback` | `robot_command` |
+//! | GoHoming | `robot_pose`, `home_pose` (`x;y;z`, m), `home_tolerance_m`, `robot_feedback` (the shipped trees read `home_pose` and `home_tolerance_m` from the blackboard) | `robot_command` |
 //! | the robot steps | `robot_feedback` | `robot_command` |
 //!
 //! CheckBiomechanicsFatigue succeeds when `fatigue_level >= fatigue_threshold`:

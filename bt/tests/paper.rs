@@ -41,6 +41,8 @@ fn setup(xml: &str) -> (Tree, usize) {
     let mut tree = reg.create_tree_from_text(xml, None).unwrap();
     let bb = tree.blackboard_mut();
     bb.set("robot_pose", "0.5;0;0.3").unwrap();
+    bb.set("home_pose", "0;0;0").unwrap();
+    bb.set("home_tolerance_m", 0.05).unwrap();
     bb.set("human_sequence_completed", true).unwrap();
     bb.set("fatigue_level", 0.8).unwrap();
     bb.set("parcel_weight_kg", 6.5).unwrap();
@@ -176,6 +178,8 @@ fn missing_inputs_are_errors_that_name_the_node_and_port() {
         .create_tree_from_text(ROLE_ALLOCATION_XML, None)
         .unwrap();
     tree.blackboard_mut().set("robot_pose", "0;0;0").unwrap();
+    tree.blackboard_mut().set("home_pose", "0;0;0").unwrap();
+    tree.blackboard_mut().set("home_tolerance_m", 0.05).unwrap();
     tree.blackboard_mut()
         .set("human_sequence_completed", true)
         .unwrap();

@@ -7,7 +7,7 @@
   <BehaviorTree ID="RoleAllocation">
     <Fallback name="ROOT">
       <Sequence name="MainSequence">
-        <GoHoming robot_command="{robot_command}" robot_feedback="{robot_feedback}" robot_pose="{robot_pose}"/>
+        <GoHoming robot_command="{robot_command}" robot_feedback="{robot_feedback}" robot_pose="{robot_pose}" home_pose="{home_pose}" home_tolerance_m="{home_tolerance_m}"/>
         <CheckHumanSequenceCompleted human_sequence_completed="{human_sequence_completed}"/>
         <CheckBiomechanicsFatigue fatigue_level="{fatigue_level}" fatigue_threshold="{fatigue_threshold}"/>
         <CheckParcelWeight parcel_weight_kg="{parcel_weight_kg}" weight_limit_kg="{weight_limit_kg}"/>

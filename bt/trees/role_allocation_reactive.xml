@@ -6,7 +6,7 @@
   <BehaviorTree ID="ReactiveRoleAllocation">
     <Fallback name="ROOT">
       <Sequence name="MainSequence">
-        <GoHoming robot_command="{robot_command}" robot_feedback="{robot_feedback}" robot_pose="{robot_pose}"/>
+        <GoHoming robot_command="{robot_command}" robot_feedback="{robot_feedback}" robot_pose="{robot_pose}" home_pose="{home_pose}" home_tolerance_m="{home_tolerance_m}"/>
         <CheckHumanSequenceCompleted human_sequence_completed="{human_sequence_completed}"/>
         <ReactiveSequence name="GuardedActions">
           <CheckBiomechanicsFatigue fatigue_level="{fatigue_level}" fatigue_threshold="{fatigue_threshold}"/>

@@ -15,6 +15,7 @@ pub mod models;
 #[cfg(feature = "onnx")]
 pub mod onnx;
 pub mod rle;
+pub mod skeleton_action;
 pub mod yolo;
 
 pub use error::{PerceptionError, Result};

@@ -526,6 +526,8 @@ enum Filters {
 pub struct Tracker {
     model: TrackerModel,
     filters: Filters,
+    /// P0 of the paper models (for [`Tracker::reset_body`]).
+    paper_p0: f64,
 }
 
 fn paper_initial(pose: &BodyPose) -> [f64; 10] {
@@ -635,7 +637,11 @@ impl Tracker {
                 Filters::PaperPerBody(Box::new([make(a)?, make(b)?, make(c)?]))
             }
         };
-        Ok(Self { model, filters })
+        Ok(Self {
+            model,
+            filters,
+            paper_p0: params.p0,
+        })
     }
 
     /// A quaternion-model tracker with custom parameters.
@@ -688,6 +694,7 @@ impl Tracker {
         Ok(Self {
             model: TrackerModel::Quaternion,
             filters: Filters::Quaternion(Box::new([make(a)?, make(b)?, make(c)?]), params),
+            paper_p0: PAPER_P0,
         })
     }
 
@@ -746,6 +753,125 @@ impl Tracker {
                     }
                 }
                 restore_on_error(filters.iter_mut(), &before, result)
+            }
+        }
+    }
+
+    /// One frame in which some bodies were not measured (occluded, out of view, a missed
+    /// detection): every body is predicted over `dt_s`, and only those with a pose in `z`
+    /// are updated. With every pose present it is [`Tracker::step`].
+    ///
+    /// The paper's joint 30-state filter has one measurement vector for all three bodies, so
+    /// with any pose missing it only predicts; the per-body layouts update the bodies they
+    /// have. On error every body keeps its estimate from before the step.
+    pub fn step_partial(
+        &mut self,
+        dt_s: f64,
+        rates_radps: &[[f64; 3]; BODIES],
+        z: &[Option<BodyPose>; BODIES],
+    ) -> Result<()> {
+        if let [Some(a), Some(b), Some(c)] = z {
+            return self.step(dt_s, rates_radps, &[*a, *b, *c]);
+        }
+        check_finite(
+            "body pose",
+            z.iter()
+                .flatten()
+                .flat_map(|p| p.position_m.iter().chain(&p.orientation)),
+        )?;
+        check_finite("angular rate", rates_radps.iter().flatten())?;
+        match &mut self.filters {
+            Filters::PaperJoint(f) => {
+                let before = f.estimate();
+                let result = f.predict(dt_s, rates_radps);
+                if result.is_err() {
+                    f.set_state(before.x, before.p)?;
+                }
+                result
+            }
+            Filters::PaperPerBody(filters) => {
+                let before = filters.each_ref().map(|f| f.estimate());
+                let mut result = Ok(());
+                for ((f, w), pose) in filters.iter_mut().zip(rates_radps).zip(z) {
+                    result = f.predict(dt_s, w).and_then(|()| match pose {
+                        Some(p) => f.update(&pose_vector(p)),
+                        None => Ok(()),
+                    });
+                    if result.is_err() {
+                        break;
+                    }
+                }
+                restore_on_error(filters.iter_mut(), &before, result)
+            }
+            Filters::Quaternion(filters, params) => {
+                let q = params.process_noise(dt_s);
+                let before = filters.each_ref().map(|f| f.estimate());
+                let mut result = Ok(());
+                for (f, pose) in filters.iter_mut().zip(z) {
+                    result = f
+                        .predict_with(dt_s, &(), Some(&q))
+                        .and_then(|()| match pose {
+                            Some(p) => f.update(&pose_vector(p)),
+                            None => Ok(()),
+                        });
+                    if result.is_err() {
+                        break;
+                    }
+                }
+                restore_on_error(filters.iter_mut(), &before, result)
+            }
+        }
+    }
+
+    /// Restarts body `index` (0 parcel, 1 left hand, 2 right hand) at `pose` with zero
+    /// velocity and the model's initial covariance, e.g. when a new parcel is picked up or a
+    /// hand is found again far from its track. In the joint paper filter the body's rows and
+    /// columns of P are reset (no cross-covariance with the other bodies).
+    pub fn reset_body(&mut self, index: usize, pose: &BodyPose) -> Result<()> {
+        check_finite("body pose", pose.position_m.iter().chain(&pose.orientation))?;
+        if index >= BODIES {
+            return Err(Error::InvalidParameter {
+                name: "index",
+                value: index as f64,
+                reason: "must be 0 (parcel), 1 (left hand) or 2 (right hand)",
+            });
+        }
+        match &mut self.filters {
+            Filters::PaperJoint(f) => {
+                let (mut x, mut p) = (*f.x(), *f.p());
+                let p0 = self.paper_p0;
+                let init = paper_initial(pose);
+                for i in 0..10 {
+                    let r = 10 * index + i;
+                    x[r] = init[i];
+                    for c in 0..30 {
+                        p[(r, c)] = 0.0;
+                        p[(c, r)] = 0.0;
+                    }
+                    p[(r, r)] = p0;
+                }
+                f.set_state(x, p)
+            }
+            Filters::PaperPerBody(filters) => {
+                let Some(f) = filters.get_mut(index) else {
+                    return Ok(());
+                };
+                let p0 = self.paper_p0;
+                f.set_state(SVector::from(paper_initial(pose)), SMatrix::identity() * p0)
+            }
+            Filters::Quaternion(filters, params) => {
+                let p0 = params.initial_covariance();
+                let Some(f) = filters.get_mut(index) else {
+                    return Ok(());
+                };
+                let q = quat::normalise(&pose.orientation);
+                let [px, py, pz] = pose.position_m;
+                f.set_state(
+                    SVector::<f64, 13>::from([
+                        px, py, pz, 0.0, 0.0, 0.0, q[0], q[1], q[2], q[3], 0.0, 0.0, 0.0,
+                    ]),
+                    p0,
+                )
             }
         }
     }

@@ -243,3 +243,92 @@ fn bad_inputs_are_errors_and_leave_the_state_unchanged() {
         .is_err()
     );
 }
+
+/// A missing body is predicted only; the others are updated as in a full step, and with every
+/// pose present `step_partial` is `step`.
+#[test]
+fn partial_steps_predict_the_missing_bodies_only() {
+    use hrc_ukf::tracker::{BodyPose, Tracker, TrackerModel};
+    let start = [
+        BodyPose {
+            position_m: [0.5, 0.0, 0.8],
+            orientation: [1.0, 0.0, 0.0, 0.0],
+        },
+        BodyPose {
+            position_m: [0.3, 0.2, 0.9],
+            orientation: [1.0, 0.0, 0.0, 0.0],
+        },
+        BodyPose {
+            position_m: [0.7, 0.2, 0.9],
+            orientation: [1.0, 0.0, 0.0, 0.0],
+        },
+    ];
+    let dt = 1.0 / 30.0;
+    let rates = [[0.0; 3]; 3];
+    for model in [TrackerModel::Quaternion, TrackerModel::Paper] {
+        let layout = hrc_ukf::tracker::Layout::PerBody;
+        let mut full = Tracker::with_layout(model, layout, &start).unwrap();
+        let mut partial = full.clone();
+        let mut moved = start;
+        for k in 1..=10 {
+            for (b, p) in moved.iter_mut().enumerate() {
+                p.position_m[0] = start[b].position_m[0] + 0.01 * k as f64;
+            }
+            full.step(dt, &rates, &moved).unwrap();
+            partial
+                .step_partial(dt, &rates, &[Some(moved[0]), None, Some(moved[2])])
+                .unwrap();
+        }
+        let (f, p) = (full.bodies(), partial.bodies());
+        // Bodies 0 and 2 saw the same measurements.
+        assert_eq!(f[0], p[0], "{model:?}");
+        assert_eq!(f[2], p[2], "{model:?}");
+        // Body 1 was never measured: it stays where it started (zero velocity, predicted;
+        // the unscented transform of the identity is exact to rounding).
+        for (a, b) in p[1].position_m.iter().zip(start[1].position_m) {
+            assert!((a - b).abs() < 1e-8, "{model:?}: {a} vs {b}");
+        }
+        // All present: identical to step.
+        let mut a = full.clone();
+        let mut b = full.clone();
+        a.step(dt, &rates, &moved).unwrap();
+        b.step_partial(dt, &rates, &moved.map(Some)).unwrap();
+        assert_eq!(a.bodies(), b.bodies());
+    }
+}
+
+/// A reset body restarts at the given pose with zero velocity; the others keep their state.
+#[test]
+fn reset_body_restarts_one_body() {
+    use hrc_ukf::tracker::{BodyPose, Tracker, TrackerModel};
+    let start = [BodyPose {
+        position_m: [0.0, 0.0, 1.0],
+        orientation: [1.0, 0.0, 0.0, 0.0],
+    }; 3];
+    for model in [TrackerModel::Quaternion, TrackerModel::Paper] {
+        let mut t = Tracker::new(model, &start).unwrap();
+        let mut z = start;
+        for k in 1..=5 {
+            for p in &mut z {
+                p.position_m[1] = 0.02 * k as f64;
+            }
+            t.step(1.0 / 30.0, &[[0.0; 3]; 3], &z).unwrap();
+        }
+        let before = t.bodies();
+        let new = BodyPose {
+            position_m: [2.0, 1.0, 0.1],
+            orientation: [0.0, 0.0, 0.0, 1.0],
+        };
+        t.reset_body(0, &new).unwrap();
+        let after = t.bodies();
+        assert_eq!(after[0].position_m, new.position_m, "{model:?}");
+        assert_eq!(after[0].velocity_mps, [0.0; 3], "{model:?}");
+        assert_eq!(after[1], before[1], "{model:?}");
+        assert!(t.reset_body(3, &new).is_err());
+        let bad = BodyPose {
+            position_m: [f64::NAN, 0.0, 0.0],
+            orientation: [1.0, 0.0, 0.0, 0.0],
+        };
+        assert!(t.reset_body(1, &bad).is_err());
+    }
+}

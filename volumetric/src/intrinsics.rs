@@ -161,6 +161,11 @@ impl Intrinsics {
         let c = &self.coeffs;
         let mut x = (pixel[0] - self.ppx) / self.fx;
         let mut y = (pixel[1] - self.ppy) / self.fy;
+        // All-zero coefficients leave every iteration at the starting point (icdist = 1,
+        // no tangential terms), so skipping the loop gives the same bits.
+        if self.coeffs == [0.0; 5] {
+            return [x, y];
+        }
         match self.model {
             Distortion::None => {}
             Distortion::InverseBrownConrady => {

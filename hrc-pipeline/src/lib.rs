@@ -1,0 +1,20 @@
+#![doc = include_str!("../README.md")]
+
+pub use hrc_bt as bt;
+pub use hrc_owas as owas;
+pub use hrc_perception as perception;
+pub use hrc_ukf as ukf;
+pub use hrc_volumetric as volumetric;
+
+pub mod error;
+pub mod queue;
+pub mod report;
+
+pub use error::{Error, Result};
+pub mod config;
+pub mod frame;
+pub mod observation;
+pub mod robot;
+pub mod scenario;
+pub mod sim;
+pub mod stages;

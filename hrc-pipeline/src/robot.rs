@@ -1,0 +1,367 @@
+//! The [`Robot`] seam and the simulated arm and base.
+//!
+//! The behaviour tree writes step names (`MoveToParcel`, ..., `GoHoming`) or `Stop` into
+//! `robot_command`; the decision stage turns a new command into [`RobotCommand`] for the
+//! driver and feeds the driver's [`RobotState`] back (`robot_pose`, `robot_feedback`).
+//! Time is the sensor clock (seconds), so a simulated run is deterministic.
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+
+/// A command for the robot driver.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum RobotCommand {
+    /// Start a step of the role-allocation tree.
+    Step {
+        /// The step (one of `hrc_bt::paper::ROBOT_STEPS` or `GoHoming`).
+        name: String,
+        /// Where the tool goes, metres (world), for the moving steps.
+        target_m: Option<[f64; 3]>,
+        /// The parcel's estimated weight, kg, for the grasping steps.
+        parcel_weight_kg: Option<f64>,
+    },
+    /// Stop now (a protective stop: halted action, stale input).
+    Stop,
+}
+
+/// What the driver reports.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobotState {
+    /// Tool position, metres (world).
+    pub tool_m: [f64; 3],
+    /// The step running, if any.
+    pub running: Option<String>,
+    /// `NAME:done` or `NAME:failed` of the last finished step.
+    pub feedback: Option<String>,
+    /// Whether the robot is stopped (after `Stop`, until the next step).
+    pub stopped: bool,
+}
+
+/// A robot driver: the simulated robot here, Universal Robots in a later release.
+pub trait Robot: Send {
+    /// A short name for reports.
+    fn name(&self) -> String;
+
+    /// Starts `command` at sensor time `now_s`.
+    fn command(&mut self, command: &RobotCommand, now_s: f64) -> Result<()>;
+
+    /// Advances to `now_s` and reports the state.
+    fn update(&mut self, now_s: f64) -> Result<RobotState>;
+
+    /// Stops at once.
+    fn stop(&mut self, now_s: f64) -> Result<()> {
+        self.command(&RobotCommand::Stop, now_s)
+    }
+}
+
+/// Limits of the simulated UR16e on its base.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimRobotLimits {
+    /// Tool speed, m/s (the UR16e's collaborative default TCP limit is 1.0 m/s; ISO/TS 15066
+    /// practice near people is lower).
+    pub tool_speed_mps: f64,
+    /// Tool acceleration, m/s^2.
+    pub tool_accel_mps2: f64,
+    /// Reach from the base, metres (UR16e: 0.9).
+    pub reach_m: f64,
+    /// Base speed, m/s.
+    pub base_speed_mps: f64,
+    /// Payload, kg (UR16e: 16).
+    pub payload_kg: f64,
+    /// Gripper closing or opening, seconds.
+    pub gripper_s: f64,
+    /// Grip correction, seconds.
+    pub correct_grip_s: f64,
+    /// Handing over to the human (`ExecuteHumanActions`), seconds.
+    pub human_handover_s: f64,
+}
+
+impl Default for SimRobotLimits {
+    fn default() -> Self {
+        Self {
+            tool_speed_mps: 0.5,
+            tool_accel_mps2: 1.5,
+            reach_m: 0.9,
+            base_speed_mps: 0.6,
+            payload_kg: 16.0,
+            gripper_s: 0.6,
+            correct_grip_s: 0.4,
+            human_handover_s: 2.0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct Motion {
+    name: String,
+    start_s: f64,
+    from_m: [f64; 3],
+    to_m: [f64; 3],
+    /// Duration of the tool move (trapezoidal profile), seconds.
+    move_s: f64,
+    /// Extra time after the move (base travel, gripper), seconds.
+    dwell_s: f64,
+    fail: bool,
+}
+
+/// The simulated arm and base: the tool moves on straight lines with a trapezoidal speed
+/// profile within the speed and acceleration limits; a target beyond the arm's reach first
+/// drives the base (at its speed) until it is in reach; grasping a parcel above the payload
+/// fails (`GraspParcel:failed`).
+#[derive(Debug, Clone)]
+pub struct SimRobot {
+    limits: SimRobotLimits,
+    base_m: [f64; 3],
+    tool_m: [f64; 3],
+    motion: Option<Motion>,
+    feedback: Option<String>,
+    stopped: bool,
+    now_s: f64,
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+impl SimRobot {
+    /// A robot with its tool at `home_m`, the base below it.
+    pub fn new(home_m: [f64; 3], limits: SimRobotLimits) -> Result<Self> {
+        for (name, v) in [
+            ("tool_speed_mps", limits.tool_speed_mps),
+            ("tool_accel_mps2", limits.tool_accel_mps2),
+            ("reach_m", limits.reach_m),
+            ("base_speed_mps", limits.base_speed_mps),
+            ("payload_kg", limits.payload_kg),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::Config {
+                    name: format!("robot.{name}"),
+                    message: format!("{v}: must be finite and > 0"),
+                });
+            }
+        }
+        for (name, v) in [
+            ("gripper_s", limits.gripper_s),
+            ("correct_grip_s", limits.correct_grip_s),
+            ("human_handover_s", limits.human_handover_s),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::Config {
+                    name: format!("robot.{name}"),
+                    message: format!("{v}: must be finite and >= 0"),
+                });
+            }
+        }
+        if !home_m.iter().all(|v| v.is_finite()) {
+            return Err(Error::Config {
+                name: "robot.home_m".into(),
+                message: format!("{home_m:?}: must be finite"),
+            });
+        }
+        Ok(Self {
+            limits,
+            base_m: [home_m[0], home_m[1], 0.0],
+            tool_m: home_m,
+            motion: None,
+            feedback: None,
+            stopped: false,
+            now_s: 0.0,
+        })
+    }
+
+    /// Time of a straight move of `d` metres with the trapezoidal profile.
+    fn move_time_s(&self, d: f64) -> f64 {
+        let (v, a) = (self.limits.tool_speed_mps, self.limits.tool_accel_mps2);
+        let ramp = v * v / a;
+        if d >= ramp {
+            d / v + v / a
+        } else {
+            2.0 * (d / a).sqrt()
+        }
+    }
+
+    /// Distance covered after `t` seconds of a move of `d` metres.
+    fn covered_m(&self, d: f64, t: f64) -> f64 {
+        let (v, a) = (self.limits.tool_speed_mps, self.limits.tool_accel_mps2);
+        let total = self.move_time_s(d);
+        if t >= total {
+            return d;
+        }
+        let t_acc = if d >= v * v / a { v / a } else { total / 2.0 };
+        let v_peak = a * t_acc;
+        if t <= t_acc {
+            0.5 * a * t * t
+        } else if t <= total - t_acc {
+            0.5 * a * t_acc * t_acc + v_peak * (t - t_acc)
+        } else {
+            let rest = total - t;
+            d - 0.5 * a * rest * rest
+        }
+    }
+
+    fn tool_at(&self, m: &Motion, now_s: f64) -> [f64; 3] {
+        let d = dist(m.from_m, m.to_m);
+        if d <= 0.0 {
+            return m.to_m;
+        }
+        let u = (self.covered_m(d, (now_s - m.start_s).max(0.0)) / d).clamp(0.0, 1.0);
+        std::array::from_fn(|i| m.from_m[i] + (m.to_m[i] - m.from_m[i]) * u)
+    }
+
+    /// The tool position now.
+    pub fn tool_m(&self) -> [f64; 3] {
+        self.tool_m
+    }
+}
+
+impl Robot for SimRobot {
+    fn name(&self) -> String {
+        "simulated UR16e".into()
+    }
+
+    fn command(&mut self, command: &RobotCommand, now_s: f64) -> Result<()> {
+        self.update(now_s)?;
+        match command {
+            RobotCommand::Stop => {
+                self.motion = None;
+                self.stopped = true;
+            }
+            RobotCommand::Step {
+                name,
+                target_m,
+                parcel_weight_kg,
+            } => {
+                let l = self.limits;
+                let from = self.tool_m;
+                let (to, dwell, fail) = match name.as_str() {
+                    "MoveArmToGrasp" => ([from[0], from[1], (from[2] - 0.2).max(0.05)], 0.0, false),
+                    "LiftParcel" => ([from[0], from[1], from[2] + 0.3], 0.0, false),
+                    "CorrectGrip" => (from, l.correct_grip_s, false),
+                    "GraspParcel" => (
+                        from,
+                        l.gripper_s,
+                        parcel_weight_kg.is_some_and(|w| !(w <= l.payload_kg)),
+                    ),
+                    "ReleaseParcel" => (from, l.gripper_s, false),
+                    "ExecuteHumanActions" => (from, l.human_handover_s, false),
+                    _ => (target_m.unwrap_or(from), 0.0, false),
+                };
+                if !to.iter().all(|v| v.is_finite()) {
+                    return Err(Error::Robot(format!("{name}: target {to:?} is not finite")));
+                }
+                // Out of reach: the base drives first.
+                let horizontal =
+                    ((to[0] - self.base_m[0]).powi(2) + (to[1] - self.base_m[1]).powi(2)).sqrt();
+                let drive_m = (horizontal - l.reach_m).max(0.0);
+                if drive_m > 0.0 && horizontal > 0.0 {
+                    let k = drive_m / horizontal;
+                    self.base_m[0] += (to[0] - self.base_m[0]) * k;
+                    self.base_m[1] += (to[1] - self.base_m[1]) * k;
+                }
+                self.motion = Some(Motion {
+                    name: name.clone(),
+                    start_s: now_s,
+                    from_m: from,
+                    to_m: to,
+                    move_s: self.move_time_s(dist(from, to)),
+                    dwell_s: dwell + drive_m / l.base_speed_mps,
+                    fail,
+                });
+                self.stopped = false;
+                self.feedback = None;
+            }
+        }
+        Ok(())
+    }
+
+    fn update(&mut self, now_s: f64) -> Result<RobotState> {
+        if !now_s.is_finite() {
+            return Err(Error::Robot(format!("time {now_s} is not finite")));
+        }
+        self.now_s = self.now_s.max(now_s);
+        if let Some(m) = self.motion.clone() {
+            self.tool_m = self.tool_at(&m, self.now_s);
+            if self.now_s >= m.start_s + m.move_s + m.dwell_s {
+                self.tool_m = m.to_m;
+                self.feedback = Some(format!(
+                    "{}:{}",
+                    m.name,
+                    if m.fail { "failed" } else { "done" }
+                ));
+                self.motion = None;
+            }
+        }
+        Ok(RobotState {
+            tool_m: self.tool_m,
+            running: self.motion.as_ref().map(|m| m.name.clone()),
+            feedback: self.feedback.clone(),
+            stopped: self.stopped,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn moves_with_the_trapezoidal_profile_and_reports_done() {
+        let mut r = SimRobot::new([0.0, 0.0, 1.0], SimRobotLimits::default()).unwrap();
+        let cmd = RobotCommand::Step {
+            name: "MoveToParcel".into(),
+            target_m: Some([0.5, 0.0, 1.0]),
+            parcel_weight_kg: None,
+        };
+        r.command(&cmd, 0.0).unwrap();
+        // 0.5 m at 0.5 m/s with 1.5 m/s^2: 0.5 / 0.5 + 0.5 / 1.5 = 1.333 s.
+        let s = r.update(1.0).unwrap();
+        assert_eq!(s.running.as_deref(), Some("MoveToParcel"));
+        assert!(s.tool_m[0] > 0.3 && s.tool_m[0] < 0.5);
+        let s = r.update(1.34).unwrap();
+        assert_eq!(s.feedback.as_deref(), Some("MoveToParcel:done"));
+        assert_eq!(s.tool_m, [0.5, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn heavy_parcel_fails_the_grasp_and_stop_stops() {
+        let mut r = SimRobot::new([0.0, 0.0, 1.0], SimRobotLimits::default()).unwrap();
+        let grasp = RobotCommand::Step {
+            name: "GraspParcel".into(),
+            target_m: None,
+            parcel_weight_kg: Some(18.0),
+        };
+        r.command(&grasp, 0.0).unwrap();
+        assert_eq!(
+            r.update(0.7).unwrap().feedback.as_deref(),
+            Some("GraspParcel:failed")
+        );
+        let mv = RobotCommand::Step {
+            name: "MoveToContainer".into(),
+            target_m: Some([0.0, 0.5, 1.0]),
+            parcel_weight_kg: None,
+        };
+        r.command(&mv, 1.0).unwrap();
+        r.command(&RobotCommand::Stop, 1.2).unwrap();
+        let s = r.update(5.0).unwrap();
+        assert!(s.stopped && s.running.is_none() && s.feedback.is_none());
+        assert!(s.tool_m[1] > 0.0 && s.tool_m[1] < 0.5);
+    }
+
+    #[test]
+    fn out_of_reach_drives_the_base_first() {
+        let mut r = SimRobot::new([0.0, 0.0, 1.0], SimRobotLimits::default()).unwrap();
+        let cmd = RobotCommand::Step {
+            name: "MoveToParcel".into(),
+            target_m: Some([2.0, 0.0, 0.5]),
+            parcel_weight_kg: None,
+        };
+        r.command(&cmd, 0.0).unwrap();
+        // 1.1 m of base travel at 0.6 m/s adds 1.83 s to the tool move.
+        let move_s = r.move_time_s(dist([0.0, 0.0, 1.0], [2.0, 0.0, 0.5]));
+        assert!(r.update(move_s + 1.8).unwrap().running.is_some());
+        assert!(r.update(move_s + 1.84).unwrap().feedback.is_some());
+    }
+}

@@ -1,0 +1,647 @@
+//! The stages' logic, one struct per stage, free of threads so each can be tested and
+//! benchmarked alone; [`crate::runtime`] runs each in its own thread.
+
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
+
+use hrc_owas::{Keypoint, Layout, Load, RiskSignal, Skeleton, StreamingClassifier};
+use hrc_perception::skeleton_action::{SkeletonAction, SkeletonActionRecognizer};
+use hrc_ukf::tracker::{BODIES, BodyEstimate, BodyPose, Tracker, TrackerModel};
+use hrc_volumetric::{DepthImage, Estimate, Estimator, Intrinsics, Mask, Region};
+
+use crate::config::{
+    FatigueConfig, FatigueRule, GraspConfig, TrackingConfig, VolumetricConfig, VolumetricMode,
+};
+use crate::error::{Error, Result};
+use crate::frame::DepthFrame;
+use crate::observation::{InstanceMask, Observation};
+
+// ---------------------------------------------------------------------------------------------
+// Tracking.
+
+/// The tracking stage: one `hrc_ukf` tracker for the parcel and both hands.
+#[derive(Debug)]
+pub struct TrackingStage {
+    model: TrackerModel,
+    config: TrackingConfig,
+    tracker: Option<Tracker>,
+    last_s: Option<f64>,
+    last_seen_s: [Option<f64>; BODIES],
+    resets: u64,
+}
+
+impl TrackingStage {
+    /// A stage with `config`.
+    pub fn new(config: &TrackingConfig) -> Result<Self> {
+        let model = match config.model.as_str() {
+            "quaternion" => TrackerModel::Quaternion,
+            "paper" => TrackerModel::Paper,
+            "paper-normalised" => TrackerModel::PaperNormalised,
+            other => {
+                return Err(Error::Config {
+                    name: "tracking.model".into(),
+                    message: format!("'{other}': quaternion, paper or paper-normalised"),
+                });
+            }
+        };
+        Ok(Self {
+            model,
+            config: config.clone(),
+            tracker: None,
+            last_s: None,
+            last_seen_s: [None; BODIES],
+            resets: 0,
+        })
+    }
+
+    /// Bodies restarted so far (new parcels, re-found hands).
+    pub fn resets(&self) -> u64 {
+        self.resets
+    }
+
+    /// One frame: the tracked parcel, left and right hand (`None`: not tracked or lost).
+    pub fn step(
+        &mut self,
+        timestamp_s: f64,
+        obs: &Observation,
+    ) -> Result<[Option<BodyEstimate>; BODIES]> {
+        let z: [Option<BodyPose>; BODIES] = [
+            obs.parcel.map(|m| m.pose),
+            obs.hands[0].map(|m| m.pose),
+            obs.hands[1].map(|m| m.pose),
+        ];
+        let rates = [
+            obs.parcel.map_or([0.0; 3], |m| m.rate_radps),
+            obs.hands[0].map_or([0.0; 3], |m| m.rate_radps),
+            obs.hands[1].map_or([0.0; 3], |m| m.rate_radps),
+        ];
+        for (seen, m) in self.last_seen_s.iter_mut().zip(&z) {
+            if m.is_some() {
+                *seen = Some(timestamp_s);
+            }
+        }
+        match (&mut self.tracker, self.last_s) {
+            (Some(tracker), Some(last)) => {
+                let dt = timestamp_s - last;
+                if !(dt.is_finite() && dt > 0.0) {
+                    return Err(Error::Stage {
+                        stage: "tracking",
+                        message: format!("frame time {timestamp_s} s is not after {last} s"),
+                    });
+                }
+                // A measurement far from its track is a new body (another parcel).
+                let estimates = tracker.bodies();
+                for (i, (m, e)) in z.iter().zip(&estimates).enumerate() {
+                    if let Some(m) = m {
+                        let d = dist(m.position_m, e.position_m);
+                        if d > self.config.reset_jump_m {
+                            tracker.reset_body(i, m)?;
+                            self.resets += 1;
+                        }
+                    }
+                }
+                tracker.step_partial(dt, &rates, &z)?;
+            }
+            _ => {
+                if let [Some(a), Some(b), Some(c)] = z {
+                    self.tracker = Some(match self.model {
+                        TrackerModel::Quaternion => {
+                            Tracker::new(TrackerModel::Quaternion, &[a, b, c])?
+                        }
+                        m => {
+                            Tracker::with_layout(m, hrc_ukf::tracker::Layout::PerBody, &[a, b, c])?
+                        }
+                    });
+                }
+            }
+        }
+        if self.tracker.is_some() {
+            self.last_s = Some(timestamp_s);
+        }
+        let Some(tracker) = &self.tracker else {
+            return Ok([None; BODIES]);
+        };
+        let lost = self.config.lost_after_s;
+        let bodies = tracker.bodies();
+        Ok(std::array::from_fn(|i| {
+            let fresh = self
+                .last_seen_s
+                .get(i)
+                .copied()
+                .flatten()
+                .is_some_and(|s| timestamp_s - s <= lost);
+            if fresh { bodies.get(i).copied() } else { None }
+        }))
+    }
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+// ---------------------------------------------------------------------------------------------
+// Volumetric weight.
+
+/// A parcel measured at rest.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MeasuredParcel {
+    /// Measurement number, from 0.
+    pub id: u64,
+    /// Sensor time of the measurement, seconds.
+    pub timestamp_s: f64,
+    /// Top-face centre in the world, metres.
+    pub position_m: [f64; 3],
+    /// The estimate.
+    pub estimate: Estimate,
+}
+
+/// The volumetric stage: measures each parcel once where it rests, remembers it by position.
+#[derive(Debug)]
+pub struct VolumetricStage {
+    config: VolumetricConfig,
+    estimator: Estimator,
+    known: Vec<(MeasuredParcel, f64)>,
+    next_id: u64,
+    /// The masks already looked at (unchanged masks are skipped).
+    seen_masks: Vec<Arc<InstanceMask>>,
+    failures: u64,
+    shared: Arc<Vec<MeasuredParcel>>,
+}
+
+/// What the volumetric stage did on a frame.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct VolumetricOutput {
+    /// Parcels measured on this frame.
+    pub measured: Vec<MeasuredParcel>,
+    /// Every remembered parcel.
+    pub known: Arc<Vec<MeasuredParcel>>,
+    /// Measurements that failed on this frame (error text).
+    pub failed: Vec<String>,
+}
+
+impl VolumetricStage {
+    /// A stage with `config`.
+    pub fn new(config: &VolumetricConfig) -> Result<Self> {
+        let est = hrc_volumetric::Config {
+            mode: match config.mode {
+                VolumetricMode::Metric => hrc_volumetric::Mode::Metric,
+                VolumetricMode::Paper => hrc_volumetric::Mode::Paper,
+            },
+            factor_cm3_per_kg: config.factor_cm3_per_kg,
+            dmax_m: config.dmax_m,
+            ..hrc_volumetric::Config::default()
+        };
+        Ok(Self {
+            config: *config,
+            estimator: Estimator::new(est)?,
+            known: Vec::new(),
+            next_id: 0,
+            seen_masks: Vec::new(),
+            failures: 0,
+            shared: Arc::new(Vec::new()),
+        })
+    }
+
+    /// Measurements that failed so far.
+    pub fn failures(&self) -> u64 {
+        self.failures
+    }
+
+    /// One frame.
+    pub fn step(
+        &mut self,
+        timestamp_s: f64,
+        obs: &Observation,
+        depth: Option<&DepthFrame>,
+        intrinsics: &Intrinsics,
+        world_from_camera: &Isometry3<f64>,
+    ) -> Result<VolumetricOutput> {
+        let mut out = VolumetricOutput::default();
+        let forget = self.config.forget_after_s;
+        let before = self.known.len();
+        self.known.retain(|(_, last)| timestamp_s - last <= forget);
+        let mut changed = self.known.len() != before;
+        let masks: Vec<Arc<InstanceMask>> = obs
+            .parcels
+            .iter()
+            .filter(|d| !d.held)
+            .filter_map(|d| d.mask.clone())
+            .collect();
+        if let Some(depth) = depth {
+            for mask in &masks {
+                if self.seen_masks.iter().any(|m| Arc::ptr_eq(m, mask)) {
+                    continue;
+                }
+                let Some(position) = mask_top_world(mask, depth, intrinsics, world_from_camera)
+                else {
+                    continue;
+                };
+                if let Some((_, last)) = self
+                    .known
+                    .iter_mut()
+                    .find(|(k, _)| dist_xy(k.position_m, position) <= self.config.same_parcel_m)
+                {
+                    *last = timestamp_s;
+                    continue;
+                }
+                let image = DepthImage::z16(
+                    &depth.depth_z16,
+                    depth.width,
+                    depth.height,
+                    depth.depth_scale_m,
+                )?;
+                let m = Mask::new(&mask.data, mask.width, mask.height)?;
+                match self.estimator.estimate(&image, Region::Mask(m), intrinsics) {
+                    Ok(estimate) => {
+                        let p = MeasuredParcel {
+                            id: self.next_id,
+                            timestamp_s,
+                            position_m: position,
+                            estimate,
+                        };
+                        self.next_id += 1;
+                        self.known.push((p.clone(), timestamp_s));
+                        out.measured.push(p);
+                    }
+                    Err(e) => {
+                        self.failures += 1;
+                        out.failed.push(e.to_string());
+                    }
+                }
+            }
+        }
+        // Remember only the masks of this frame.
+        self.seen_masks = masks;
+        changed |= !out.measured.is_empty();
+        if changed {
+            self.shared = Arc::new(self.known.iter().map(|(k, _)| k.clone()).collect());
+        }
+        out.known = Arc::clone(&self.shared);
+        Ok(out)
+    }
+}
+
+fn dist_xy(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// The world position of a mask's centroid pixel at its depth.
+fn mask_top_world(
+    mask: &InstanceMask,
+    depth: &DepthFrame,
+    intr: &Intrinsics,
+    world_from_camera: &Isometry3<f64>,
+) -> Option<[f64; 3]> {
+    let (mut sx, mut sy, mut n) = (0.0f64, 0.0f64, 0u64);
+    let w = mask.width as usize;
+    for (i, &v) in mask.data.iter().enumerate() {
+        if v != 0 {
+            sx += (i % w) as f64;
+            sy += (i / w) as f64;
+            n += 1;
+        }
+    }
+    if n == 0 {
+        return None;
+    }
+    let (cx, cy) = (sx / n as f64, sy / n as f64);
+    // The median depth of a 5x5 window at the centroid (holes skipped).
+    let mut d: Vec<f64> = Vec::with_capacity(25);
+    for dy in -2i64..=2 {
+        for dx in -2i64..=2 {
+            let (x, y) = (cx.round() as i64 + dx, cy.round() as i64 + dy);
+            if x < 0 || y < 0 || x >= i64::from(depth.width) || y >= i64::from(depth.height) {
+                continue;
+            }
+            let z = depth
+                .depth_z16
+                .get(y as usize * depth.width as usize + x as usize)
+                .copied()
+                .unwrap_or(0);
+            if z > 0 {
+                d.push(f64::from(z) * depth.depth_scale_m);
+            }
+        }
+    }
+    if d.is_empty() {
+        return None;
+    }
+    d.sort_by(f64::total_cmp);
+    let z = d.get(d.len() / 2).copied()?;
+    let p = intr.deproject([cx as f32, cy as f32], z as f32);
+    let pw = world_from_camera * Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+    Some(pw.coords.into())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Grasp intention.
+
+/// The grasp stage's view of one frame.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GraspOutput {
+    /// The smaller hand-to-parcel-surface distance, metres.
+    pub distance_m: Option<f64>,
+    /// How fast that hand closes in on the parcel, m/s (positive: approaching).
+    pub approach_mps: Option<f64>,
+    /// Whether the operator shows the intention to grasp (or holds) the parcel.
+    pub intention: bool,
+    /// The intention started on this frame.
+    pub intention_started: bool,
+    /// Whether the parcel is held (moving with a hand in contact).
+    pub holding: bool,
+    /// The measured parcel the tracked parcel is (held, or the one the hands go to).
+    pub target: Option<MeasuredParcel>,
+}
+
+/// Grasp-intention detection from the tracked hands and parcel: distance of each hand to the
+/// parcel's surface (the parcel's box in its tracked pose, its size from the volumetric
+/// stage), the approach speed (relative velocity along the closing direction), contact.
+#[derive(Debug, Clone)]
+pub struct GraspStage {
+    config: GraspConfig,
+    contact_since_s: Option<f64>,
+    intention: bool,
+    holding: bool,
+    target: Option<MeasuredParcel>,
+    last_parcel_m: Option<[f64; 3]>,
+}
+
+impl GraspStage {
+    /// A stage with `config`.
+    pub fn new(config: &GraspConfig) -> Self {
+        Self {
+            config: *config,
+            contact_since_s: None,
+            intention: false,
+            holding: false,
+            target: None,
+            last_parcel_m: None,
+        }
+    }
+
+    /// One frame: tracked bodies, the remembered parcels.
+    pub fn step(
+        &mut self,
+        timestamp_s: f64,
+        bodies: &[Option<BodyEstimate>; BODIES],
+        known: &[MeasuredParcel],
+    ) -> GraspOutput {
+        let c = self.config;
+        let [parcel, lh, rh] = bodies;
+        let Some(parcel) = parcel else {
+            // The parcel is gone (taken away or lost): nothing to grasp.
+            self.reset();
+            return GraspOutput::default();
+        };
+        // A jump of the tracked parcel is another parcel.
+        if self
+            .last_parcel_m
+            .is_some_and(|p| dist(p, parcel.position_m) > 0.5)
+        {
+            self.reset();
+        }
+        self.last_parcel_m = Some(parcel.position_m);
+        if !self.holding {
+            self.target = known
+                .iter()
+                .filter(|k| dist_xy(k.position_m, parcel.position_m) <= 0.25)
+                .min_by(|a, b| {
+                    dist_xy(a.position_m, parcel.position_m)
+                        .total_cmp(&dist_xy(b.position_m, parcel.position_m))
+                })
+                .cloned();
+        }
+        let size = self.target.as_ref().map_or(c.default_size_m, |t| {
+            [t.estimate.length_m, t.estimate.width_m, t.estimate.height_m]
+        });
+        let q = parcel.orientation;
+        let rot = UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]));
+        let world_from_parcel =
+            Isometry3::from_parts(Translation3::from(Vector3::from(parcel.position_m)), rot);
+        let pv = Vector3::from(parcel.velocity_mps);
+        let mut best: Option<(f64, f64)> = None;
+        for hand in [lh, rh].into_iter().flatten() {
+            let local = world_from_parcel.inverse_transform_point(&Point3::from(hand.position_m));
+            let half = [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0];
+            let out = Vector3::new(
+                (local.x.abs() - half[0]).max(0.0) * local.x.signum(),
+                (local.y.abs() - half[1]).max(0.0) * local.y.signum(),
+                (local.z.abs() - half[2]).max(0.0) * local.z.signum(),
+            );
+            let d = out.norm();
+            // Closing speed: relative velocity against the outward direction.
+            let dir_world = rot * out.try_normalize(1e-9).unwrap_or_else(Vector3::zeros);
+            let rel = Vector3::from(hand.velocity_mps) - pv;
+            let approach = -rel.dot(&dir_world);
+            if best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, approach));
+            }
+        }
+        let Some((d, approach)) = best else {
+            return GraspOutput {
+                intention: self.intention,
+                holding: self.holding,
+                target: self.target.clone(),
+                ..GraspOutput::default()
+            };
+        };
+        let contact = d <= c.contact_m;
+        if contact {
+            self.contact_since_s.get_or_insert(timestamp_s);
+        } else {
+            self.contact_since_s = None;
+        }
+        let dwelt = self
+            .contact_since_s
+            .is_some_and(|s| timestamp_s - s >= c.dwell_s);
+        let was = self.intention;
+        if !self.intention && ((d <= c.near_m && approach >= c.approach_mps) || dwelt) {
+            self.intention = true;
+        }
+        if self.intention && !self.holding && contact && pv.norm() >= c.lift_mps {
+            self.holding = true;
+        }
+        if d > c.release_m {
+            self.intention = false;
+            self.holding = false;
+        }
+        GraspOutput {
+            distance_m: Some(d),
+            approach_mps: Some(approach),
+            intention: self.intention,
+            intention_started: self.intention && !was,
+            holding: self.holding,
+            target: self.target.clone(),
+        }
+    }
+
+    fn reset(&mut self) {
+        self.contact_since_s = None;
+        self.intention = false;
+        self.holding = false;
+        self.target = None;
+        self.last_parcel_m = None;
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// OWAS.
+
+/// The OWAS stage's result for one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OwasOutput {
+    /// The streaming classifier's assessment.
+    pub assessment: hrc_owas::FrameAssessment,
+    /// The tree's `fatigue_level`, 0-1.
+    pub fatigue_level: f64,
+    /// Whether the level is at or above the threshold.
+    pub risky: bool,
+    /// The level crossed the threshold upwards on this frame.
+    pub risk_rising: bool,
+    /// A sustained-risk episode is open.
+    pub sustained: bool,
+}
+
+/// OWAS from the 3D skeleton (`hrc_owas::StreamingClassifier`) and the fatigue rule.
+#[derive(Debug, Clone)]
+pub struct OwasStage {
+    stream: StreamingClassifier,
+    fatigue: FatigueConfig,
+    layout: Layout,
+    missing: Vec<Keypoint>,
+    level: f64,
+    risky_until_s: Option<(f64, f64)>,
+    sustained: bool,
+    risky: bool,
+}
+
+impl OwasStage {
+    /// A stage reading skeletons in `layout`.
+    pub fn new(
+        config: hrc_owas::StreamConfig,
+        fatigue: FatigueConfig,
+        layout: Layout,
+    ) -> Result<Self> {
+        let n = layout_len(layout);
+        Ok(Self {
+            stream: StreamingClassifier::new(config)?,
+            fatigue,
+            layout,
+            missing: vec![Keypoint::MISSING; n],
+            level: 0.0,
+            risky_until_s: None,
+            sustained: false,
+            risky: false,
+        })
+    }
+
+    /// The running session summary.
+    pub fn summary(&self) -> hrc_owas::SessionSummary {
+        self.stream.summary()
+    }
+
+    /// One frame.
+    pub fn step(
+        &mut self,
+        timestamp_s: f64,
+        skeleton: Option<&[Keypoint]>,
+        load_kg: Option<f64>,
+    ) -> Result<OwasOutput> {
+        let joints = skeleton.unwrap_or(&self.missing);
+        let sk = Skeleton::new(self.layout, joints)?;
+        let load = load_kg
+            .map(Load::from_kg)
+            .transpose()?
+            .unwrap_or(Load::UpTo10Kg);
+        let a = self.stream.push(timestamp_s, &sk, Some(load))?;
+        match a.risk {
+            Some(RiskSignal::Started { .. }) => self.sustained = true,
+            Some(RiskSignal::Ended(_)) => self.sustained = false,
+            None => {}
+        }
+        let from_category =
+            |c: Option<hrc_owas::ActionCategory>| c.map(|c| (f64::from(c.code()) - 1.0) / 3.0);
+        let now = match self.fatigue.rule {
+            FatigueRule::Smoothed => from_category(a.smoothed),
+            FatigueRule::Raw => from_category(a.category),
+            FatigueRule::Sustained => Some(if self.sustained { 1.0 } else { 0.0 }),
+        };
+        // Unknown keeps the last level.
+        if let Some(level) = now {
+            self.level = level;
+        }
+        let th = self.fatigue.threshold;
+        if self.level >= th {
+            self.risky_until_s = Some((timestamp_s + self.fatigue.hold_s, self.level));
+        }
+        let level = match self.risky_until_s {
+            Some((until, held)) if timestamp_s <= until => self.level.max(held),
+            _ => self.level,
+        };
+        let risky = level >= th;
+        let rising = risky && !self.risky;
+        self.risky = risky;
+        Ok(OwasOutput {
+            assessment: a,
+            fatigue_level: level,
+            risky,
+            risk_rising: rising,
+            sustained: self.sustained,
+        })
+    }
+}
+
+fn layout_len(layout: Layout) -> usize {
+    match layout {
+        Layout::Coco17 => 17,
+        Layout::Body25 => 25,
+        Layout::MediaPipe33 => 33,
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Action recognition.
+
+/// Action recognition: the action model's scores when perception gives them (SlowOnly),
+/// else the skeleton-based recogniser of `hrc-perception`.
+#[derive(Debug, Clone)]
+pub struct ActionStage {
+    recognizer: SkeletonActionRecognizer,
+    buffer: Vec<Option<[f64; 3]>>,
+}
+
+impl ActionStage {
+    /// A stage for skeletons in `layout`.
+    pub fn new(layout: Layout) -> Result<Self> {
+        let l = match layout {
+            Layout::Coco17 => hrc_perception::Layout::Coco17,
+            Layout::Body25 => hrc_perception::Layout::Body25,
+            Layout::MediaPipe33 => hrc_perception::Layout::MediaPipe33,
+        };
+        Ok(Self {
+            recognizer: SkeletonActionRecognizer::new(l)?,
+            buffer: Vec::new(),
+        })
+    }
+
+    /// One frame: the action (`None`: none of the three).
+    pub fn step(&mut self, timestamp_s: f64, obs: &Observation) -> Result<Option<SkeletonAction>> {
+        if let Some(scores) = &obs.action {
+            let best = scores
+                .scores
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .and_then(|(i, _)| scores.labels.get(i));
+            return Ok(best.and_then(|l| SkeletonAction::ALL.into_iter().find(|a| a.label() == l)));
+        }
+        let Some(joints) = &obs.skeleton else {
+            return Ok(self.recognizer.state());
+        };
+        self.buffer.clear();
+        self.buffer
+            .extend(joints.iter().map(|k| k.valid_position(0.3)));
+        Ok(self.recognizer.push(timestamp_s, &self.buffer)?)
+    }
+}
