@@ -18,6 +18,8 @@ pub struct Config {
     pub run: RunConfig,
     /// Optional ONNX models.
     pub models: ModelsConfig,
+    /// The skeleton from perception.
+    pub skeleton: SkeletonConfig,
     /// The parcel and hands tracker.
     pub tracking: TrackingConfig,
     /// The OWAS stage (`hrc_owas::StreamConfig`: posture thresholds, walking, windows,
@@ -112,6 +114,21 @@ pub struct ModelsConfig {
     pub slowonly: Option<PathBuf>,
 }
 
+/// The skeleton from perception.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SkeletonConfig {
+    /// A missing joint takes its last position if that is at most this old, seconds (0: no
+    /// filling).
+    pub max_gap_s: f64,
+}
+
+impl Default for SkeletonConfig {
+    fn default() -> Self {
+        Self { max_gap_s: 0.2 }
+    }
+}
+
 /// The tracker.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -177,7 +194,8 @@ pub enum FatigueRule {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct GraspConfig {
-    /// A hand this close to the parcel's surface touches it, metres.
+    /// A hand this close to the parcel's surface touches it, metres: 0.12 (the hand
+    /// keypoint is the wrist, and the fingertips reach 10 cm beyond it).
     pub contact_m: f64,
     /// A hand this close and approaching shows the intention, metres.
     pub near_m: f64,
@@ -196,12 +214,12 @@ pub struct GraspConfig {
 impl Default for GraspConfig {
     fn default() -> Self {
         Self {
-            contact_m: 0.06,
-            near_m: 0.12,
+            contact_m: 0.12,
+            near_m: 0.18,
             approach_mps: 0.05,
             dwell_s: 0.2,
             lift_mps: 0.08,
-            release_m: 0.25,
+            release_m: 0.35,
             default_size_m: [0.3, 0.3, 0.3],
         }
     }
@@ -231,7 +249,7 @@ impl Default for VolumetricConfig {
             factor_cm3_per_kg: 6000.0,
             dmax_m: None,
             same_parcel_m: 0.15,
-            forget_after_s: 60.0,
+            forget_after_s: 1.0,
         }
     }
 }
@@ -371,6 +389,13 @@ impl Config {
                     "'{}': quaternion, paper or paper-normalised",
                     self.tracking.model
                 ),
+            );
+        }
+        if !(self.skeleton.max_gap_s.is_finite() && (0.0..=2.0).contains(&self.skeleton.max_gap_s))
+        {
+            return bad(
+                "skeleton.max_gap_s",
+                format!("{}: must be in [0, 2]", self.skeleton.max_gap_s),
             );
         }
         positive("tracking.reset_jump_m", self.tracking.reset_jump_m)?;

@@ -12,9 +12,12 @@ pub mod report;
 
 pub use error::{Error, Result};
 pub mod config;
+pub mod decision;
 pub mod frame;
+pub mod metrics;
 pub mod observation;
 pub mod robot;
+pub mod runtime;
 pub mod scenario;
 pub mod sim;
 pub mod stages;

@@ -212,6 +212,15 @@ impl<T> Drop for Receiver<T> {
     }
 }
 
+impl<T: Send + 'static> Receiver<T> {
+    /// A function that reads the queue's counters at any time, also after both ends are
+    /// gone (it keeps no end alive).
+    pub fn probe(&self) -> impl Fn() -> QueueStats + Send + 'static {
+        let shared = Arc::clone(&self.shared);
+        move || stats(&shared)
+    }
+}
+
 impl<T> Receiver<T> {
     /// Waits for the next message; `Closed` once every sender is gone and the queue is empty.
     pub fn recv(&self) -> Result<T, RecvError> {

@@ -233,7 +233,7 @@ fn default_hold() -> f64 {
     0.4
 }
 fn default_hover() -> f64 {
-    0.3
+    0.35
 }
 
 /// An injected fault.

@@ -245,7 +245,7 @@ fn bend_pose(
     p.trunk_twist_rad = twist_rad;
     p.lateral_bend_rad = 0.0;
     let (hip, knee, range) = match style {
-        LiftStyle::Stoop => (0.05, 0.25, (0.0, 1.55)),
+        LiftStyle::Stoop => (0.05, 0.25, (0.0, 2.0)),
         LiftStyle::Squat => (1.35, 1.9, (0.1, 1.0)),
     };
     p.left_hip_flexion_rad = hip;

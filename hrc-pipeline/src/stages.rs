@@ -18,6 +18,67 @@ use crate::frame::DepthFrame;
 use crate::observation::{InstanceMask, Observation};
 
 // ---------------------------------------------------------------------------------------------
+// Skeleton gap filling.
+
+/// Fills short gaps in the skeleton: a joint (or the whole skeleton) missing in a frame takes
+/// its last detected position if that is at most `max_gap_s` old, so one missed detection
+/// does not make the OWAS codes unknown. Older gaps stay missing ("unknown is a value").
+#[derive(Debug, Clone)]
+pub struct JointGapFiller {
+    max_gap_s: f64,
+    last: Vec<Option<(f64, Keypoint)>>,
+    filled: u64,
+}
+
+impl JointGapFiller {
+    /// A filler bridging gaps of at most `max_gap_s` (0 disables it).
+    pub fn new(max_gap_s: f64) -> Self {
+        Self {
+            max_gap_s,
+            last: Vec::new(),
+            filled: 0,
+        }
+    }
+
+    /// Joints filled so far.
+    pub fn filled(&self) -> u64 {
+        self.filled
+    }
+
+    /// Fills `skeleton` in place (joints with confidence below `min_confidence` are missing).
+    pub fn fill(
+        &mut self,
+        timestamp_s: f64,
+        skeleton: &mut Option<Vec<Keypoint>>,
+        n_joints: usize,
+        min_confidence: f64,
+    ) {
+        if self.last.len() != n_joints {
+            self.last = vec![None; n_joints];
+        }
+        if skeleton.is_none() {
+            if self.max_gap_s <= 0.0 || self.last.iter().all(Option::is_none) {
+                return;
+            }
+            *skeleton = Some(vec![Keypoint::MISSING; n_joints]);
+        }
+        let Some(joints) = skeleton else {
+            return;
+        };
+        for (k, last) in joints.iter_mut().zip(self.last.iter_mut()) {
+            if k.valid_position(min_confidence).is_some() {
+                *last = Some((timestamp_s, *k));
+            } else if let Some((t, prev)) = *last
+                && timestamp_s - t <= self.max_gap_s
+            {
+                *k = prev;
+                self.filled += 1;
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
 // Tracking.
 
 /// The tracking stage: one `hrc_ukf` tracker for the parcel and both hands.
@@ -152,6 +213,8 @@ pub struct MeasuredParcel {
     pub timestamp_s: f64,
     /// Top-face centre in the world, metres.
     pub position_m: [f64; 3],
+    /// Pixels in its mask when measured.
+    pub mask_pixels: u64,
     /// The estimate.
     pub estimate: Estimate,
 }
@@ -163,8 +226,9 @@ pub struct VolumetricStage {
     estimator: Estimator,
     known: Vec<(MeasuredParcel, f64)>,
     next_id: u64,
-    /// The masks already looked at (unchanged masks are skipped).
-    seen_masks: Vec<Arc<InstanceMask>>,
+    /// The masks of the last frame and the parcel each showed (unchanged masks are not
+    /// measured again).
+    seen_masks: Vec<(Arc<InstanceMask>, Option<u64>)>,
     failures: u64,
     shared: Arc<Vec<MeasuredParcel>>,
 }
@@ -228,21 +292,32 @@ impl VolumetricStage {
             .filter(|d| !d.held)
             .filter_map(|d| d.mask.clone())
             .collect();
+        let mut seen = Vec::with_capacity(masks.len());
         if let Some(depth) = depth {
             for mask in &masks {
-                if self.seen_masks.iter().any(|m| Arc::ptr_eq(m, mask)) {
+                if let Some((_, id)) = self.seen_masks.iter().find(|(m, _)| Arc::ptr_eq(m, mask)) {
+                    // The same mask as before: its parcel is still there.
+                    if let Some((_, last)) = self.known.iter_mut().find(|(k, _)| Some(k.id) == *id)
+                    {
+                        *last = timestamp_s;
+                    }
+                    seen.push((Arc::clone(mask), *id));
                     continue;
                 }
-                let Some(position) = mask_top_world(mask, depth, intrinsics, world_from_camera)
+                let Some((position, pixels)) =
+                    mask_top_world(mask, depth, intrinsics, world_from_camera)
                 else {
+                    seen.push((Arc::clone(mask), None));
                     continue;
                 };
-                if let Some((_, last)) = self
-                    .known
-                    .iter_mut()
-                    .find(|(k, _)| dist_xy(k.position_m, position) <= self.config.same_parcel_m)
-                {
+                if let Some((k, last)) = self.known.iter_mut().find(|(k, _)| {
+                    // Same place and about the same size in the image.
+                    let area =
+                        (pixels as f64 - k.mask_pixels as f64).abs() / k.mask_pixels.max(1) as f64;
+                    dist_xy(k.position_m, position) <= self.config.same_parcel_m && area <= 0.25
+                }) {
                     *last = timestamp_s;
+                    seen.push((Arc::clone(mask), Some(k.id)));
                     continue;
                 }
                 let image = DepthImage::z16(
@@ -258,21 +333,24 @@ impl VolumetricStage {
                             id: self.next_id,
                             timestamp_s,
                             position_m: position,
+                            mask_pixels: pixels,
                             estimate,
                         };
                         self.next_id += 1;
+                        seen.push((Arc::clone(mask), Some(p.id)));
                         self.known.push((p.clone(), timestamp_s));
                         out.measured.push(p);
                     }
                     Err(e) => {
                         self.failures += 1;
+                        seen.push((Arc::clone(mask), None));
                         out.failed.push(e.to_string());
                     }
                 }
             }
         }
         // Remember only the masks of this frame.
-        self.seen_masks = masks;
+        self.seen_masks = seen;
         changed |= !out.measured.is_empty();
         if changed {
             self.shared = Arc::new(self.known.iter().map(|(k, _)| k.clone()).collect());
@@ -292,7 +370,7 @@ fn mask_top_world(
     depth: &DepthFrame,
     intr: &Intrinsics,
     world_from_camera: &Isometry3<f64>,
-) -> Option<[f64; 3]> {
+) -> Option<([f64; 3], u64)> {
     let (mut sx, mut sy, mut n) = (0.0f64, 0.0f64, 0u64);
     let w = mask.width as usize;
     for (i, &v) in mask.data.iter().enumerate() {
@@ -331,7 +409,7 @@ fn mask_top_world(
     let z = d.get(d.len() / 2).copied()?;
     let p = intr.deproject([cx as f32, cy as f32], z as f32);
     let pw = world_from_camera * Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
-    Some(pw.coords.into())
+    Some((pw.coords.into(), n))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -402,7 +480,7 @@ impl GraspStage {
             self.reset();
         }
         self.last_parcel_m = Some(parcel.position_m);
-        if !self.holding {
+        if !(self.holding || self.intention) || self.target.is_none() {
             self.target = known
                 .iter()
                 .filter(|k| dist_xy(k.position_m, parcel.position_m) <= 0.25)
@@ -459,7 +537,9 @@ impl GraspStage {
         if !self.intention && ((d <= c.near_m && approach >= c.approach_mps) || dwelt) {
             self.intention = true;
         }
-        if self.intention && !self.holding && contact && pv.norm() >= c.lift_mps {
+        // Held: the hand closed on the parcel (contact held for the dwell time), or the
+        // parcel moves with a hand in contact.
+        if self.intention && !self.holding && contact && (dwelt || pv.norm() >= c.lift_mps) {
             self.holding = true;
         }
         if d > c.release_m {
@@ -592,7 +672,8 @@ impl OwasStage {
     }
 }
 
-fn layout_len(layout: Layout) -> usize {
+/// The number of joints of a layout.
+pub fn layout_len(layout: Layout) -> usize {
     match layout {
         Layout::Coco17 => 17,
         Layout::Body25 => 25,

@@ -58,8 +58,9 @@ pub const BENT_KNEE_RAD: f64 = 40.0 * DEG;
 /// Horizontal pelvis speed at or beyond which the operator walks: 0.3 m/s (a slow walk is
 /// 0.8-1.0 m/s; shifting weight on the spot stays below 0.1).
 pub const MOVING_PELVIS_SPEED_MPS: f64 = 0.3;
-/// The window over which the pelvis speed is measured: 0.4 s.
-pub const SPEED_WINDOW_S: f64 = 0.4;
+/// The window over which the pelvis speed is measured: 0.3 s (joint noise of about 1 cm
+/// reads as less than 0.1 m/s over it).
+pub const SPEED_WINDOW_S: f64 = 0.3;
 /// Horizontal distance of the wrists' midpoint ahead of the pelvis that reads as holding
 /// something in front: 0.2 m (hands on a carried parcel sit 0.3-0.4 m ahead; swinging arms
 /// average out near 0).

@@ -4,6 +4,38 @@
 pub mod html;
 pub mod plots;
 
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// Writes `summary.json`, the plots and `report.html` into `dir` (`events.jsonl` is written
+/// during the run); returns the files.
+pub fn write<S: serde::Serialize>(
+    dir: &Path,
+    summary: &S,
+    data: &PlotData,
+) -> Result<Vec<PathBuf>> {
+    let path = dir.join("summary.json");
+    let value = serde_json::to_value(summary).map_err(|e| Error::Json {
+        what: "summary".into(),
+        source: e,
+    })?;
+    let text = serde_json::to_string_pretty(&value).map_err(|e| Error::Json {
+        what: "summary".into(),
+        source: e,
+    })?;
+    std::fs::write(&path, text + "\n").map_err(|e| Error::io(&path, e))?;
+    let plots = plots::write_plots(dir, data)?;
+    let html = html::write_html(dir, &data.title, &value, &plots)?;
+    let mut files = vec![path, dir.join("events.jsonl")];
+    for p in &plots {
+        files.push(p.png.clone());
+        files.push(p.svg.clone());
+    }
+    files.push(html);
+    Ok(files)
+}
+
 /// The time series the plots draw, gathered during a run.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PlotData {

@@ -1,0 +1,298 @@
+//! The decision stage: the role-allocation behaviour tree, its blackboard fed by the other
+//! stages, and the robot.
+//!
+//! The tree is ticked on every new assessment and at `tick_hz` between them. Before each tick
+//! the stage writes `fatigue_level`, `parcel_weight_kg`, `human_distance_m`,
+//! `human_sequence_completed`, `robot_pose` and `robot_feedback`; after it, a changed
+//! `robot_command` goes to the robot. No assessment for `stale_after_s` stops the robot (and
+//! the tree is not ticked until assessments return).
+//!
+//! Unknown inputs are explicit: an unmeasured parcel weighs `f64::MAX` kg for the tree (no
+//! limit admits it, so the robot never takes an unweighed parcel); an operator not seen for
+//! `human_memory_s` is at distance 0 (unsafe).
+
+use std::path::Path;
+
+use hrc_bt::{EntryId, Status, Tree, Value};
+use hrc_perception::skeleton_action::SkeletonAction;
+use hrc_ukf::tracker::BodyEstimate;
+
+use crate::config::DecisionConfig;
+use crate::error::{Error, Result};
+use crate::robot::{Robot, RobotCommand, RobotState};
+use crate::stages::{GraspOutput, OwasOutput};
+
+/// Everything the tree's inputs are made from, for one assessed frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DecisionInput {
+    /// Sensor time, seconds.
+    pub timestamp_s: f64,
+    /// The OWAS stage's result.
+    pub owas: OwasOutput,
+    /// The recognised action.
+    pub action: Option<SkeletonAction>,
+    /// The grasp stage's result.
+    pub grasp: GraspOutput,
+    /// Tracked parcel, left hand, right hand.
+    pub bodies: [Option<BodyEstimate>; 3],
+    /// The operator's joints (world), for the distance to the robot.
+    pub joints_m: Vec<[f64; 3]>,
+}
+
+/// What one tick did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickResult {
+    /// Sensor time of the tick, seconds.
+    pub timestamp_s: f64,
+    /// The root's status.
+    pub status: Status,
+    /// The command sent to the robot on this tick, if any.
+    pub command: Option<RobotCommand>,
+    /// The robot's state before the tick.
+    pub robot: RobotState,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Ids {
+    fatigue_level: EntryId,
+    parcel_weight_kg: EntryId,
+    human_distance_m: EntryId,
+    human_sequence_completed: EntryId,
+    robot_pose: EntryId,
+    robot_feedback: EntryId,
+    robot_command: EntryId,
+}
+
+/// The tree, its inputs and the robot.
+#[derive(Debug)]
+pub struct DecisionStage<R: Robot> {
+    tree: Tree,
+    robot: R,
+    ids: Ids,
+    config: DecisionConfig,
+    container_m: [f64; 3],
+    home_m: [f64; 3],
+    command_seq: u64,
+    last_human: Option<(f64, f64)>,
+    input: Option<DecisionInput>,
+    ticks: u64,
+    commands: u64,
+    running: bool,
+}
+
+fn entry(tree: &Tree, key: &'static str) -> Result<EntryId> {
+    tree.blackboard()
+        .entry_id(key)
+        .ok_or_else(|| Error::Config {
+            name: "decision.tree".into(),
+            message: format!("the tree's blackboard has no entry '{key}'"),
+        })
+}
+
+fn xyz(p: [f64; 3]) -> String {
+    format!("{};{};{}", p[0], p[1], p[2])
+}
+
+impl<R: Robot> DecisionStage<R> {
+    /// The stage with the tree named by `config.tree` (`reactive`, `paper` or an XML path).
+    pub fn new(
+        config: &DecisionConfig,
+        fatigue_threshold: f64,
+        weight_limit_kg: f64,
+        home_m: [f64; 3],
+        container_m: [f64; 3],
+        mut robot: R,
+    ) -> Result<Self> {
+        let xml = match config.tree.as_str() {
+            "reactive" => hrc_bt::paper::ROLE_ALLOCATION_REACTIVE_XML.to_owned(),
+            "paper" => hrc_bt::paper::ROLE_ALLOCATION_XML.to_owned(),
+            path => std::fs::read_to_string(Path::new(path)).map_err(|e| Error::io(path, e))?,
+        };
+        let registry = hrc_bt::paper::registry()?;
+        let mut tree = registry.create_tree_from_text(&xml, None)?;
+        let state = robot.update(0.0)?;
+        {
+            let bb = tree.blackboard_mut();
+            bb.set("fatigue_level", 0.0)?;
+            bb.set("fatigue_threshold", fatigue_threshold)?;
+            bb.set("parcel_weight_kg", f64::MAX)?;
+            bb.set("weight_limit_kg", weight_limit_kg)?;
+            bb.set("human_distance_m", 0.0)?;
+            bb.set("safety_distance_m", config.safety_distance_m)?;
+            bb.set("human_sequence_completed", true)?;
+            bb.set("robot_pose", xyz(state.tool_m))?;
+            bb.set("home_pose", xyz(home_m))?;
+            bb.set("home_tolerance_m", 0.05)?;
+            bb.set("robot_feedback", String::new())?;
+            bb.set("robot_command", String::new())?;
+        }
+        let ids = Ids {
+            fatigue_level: entry(&tree, "fatigue_level")?,
+            parcel_weight_kg: entry(&tree, "parcel_weight_kg")?,
+            human_distance_m: entry(&tree, "human_distance_m")?,
+            human_sequence_completed: entry(&tree, "human_sequence_completed")?,
+            robot_pose: entry(&tree, "robot_pose")?,
+            robot_feedback: entry(&tree, "robot_feedback")?,
+            robot_command: entry(&tree, "robot_command")?,
+        };
+        let command_seq = tree.blackboard().sequence(ids.robot_command);
+        Ok(Self {
+            tree,
+            robot,
+            ids,
+            config: config.clone(),
+            container_m,
+            home_m,
+            command_seq,
+            last_human: None,
+            input: None,
+            ticks: 0,
+            commands: 0,
+            running: false,
+        })
+    }
+
+    /// Whether the robot was running a step at the last tick.
+    pub fn robot_running(&self) -> bool {
+        self.running
+    }
+
+    /// Ticks so far.
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    /// Commands sent so far.
+    pub fn commands(&self) -> u64 {
+        self.commands
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &R {
+        &self.robot
+    }
+
+    /// The tree.
+    pub fn tree(&self) -> &Tree {
+        &self.tree
+    }
+
+    /// Stops the robot (stale input, shutdown) and halts the tree.
+    pub fn stop(&mut self, now_s: f64) -> Result<()> {
+        self.robot.stop(now_s)?;
+        self.tree.halt_tree()?;
+        // The halt wrote Stop into robot_command; the robot already has it.
+        self.command_seq = self.tree.blackboard().sequence(self.ids.robot_command);
+        Ok(())
+    }
+
+    /// A new assessment: stores the inputs and ticks.
+    pub fn assess(&mut self, input: DecisionInput) -> Result<TickResult> {
+        let t = input.timestamp_s;
+        self.input = Some(input);
+        self.tick(t)
+    }
+
+    fn human_distance(&mut self, now_s: f64, tool: [f64; 3]) -> f64 {
+        let seen = self.input.as_ref().and_then(|i| {
+            let hands = i.bodies.iter().skip(1).flatten().map(|b| b.position_m);
+            hands
+                .chain(i.joints_m.iter().copied())
+                .map(|p| {
+                    ((p[0] - tool[0]).powi(2) + (p[1] - tool[1]).powi(2) + (p[2] - tool[2]).powi(2))
+                        .sqrt()
+                })
+                .min_by(f64::total_cmp)
+        });
+        match seen {
+            Some(d) => {
+                self.last_human = Some((now_s, d));
+                d
+            }
+            None => match self.last_human {
+                Some((t, d)) if now_s - t <= self.config.human_memory_s => d,
+                _ => 0.0,
+            },
+        }
+    }
+
+    /// One tick at sensor time `now_s` with the latest inputs.
+    pub fn tick(&mut self, now_s: f64) -> Result<TickResult> {
+        let state = self.robot.update(now_s)?;
+        self.running = state.running.is_some();
+        let distance = self.human_distance(now_s, state.tool_m);
+        let (fatigue, weight, completed) = match &self.input {
+            Some(i) => (
+                i.owas.fatigue_level,
+                i.grasp
+                    .target
+                    .as_ref()
+                    .map_or(f64::MAX, |t| t.estimate.weight_kg),
+                !i.grasp.holding
+                    && !matches!(
+                        i.action,
+                        Some(SkeletonAction::Carrying | SkeletonAction::Repositioning)
+                    ),
+            ),
+            None => (0.0, f64::MAX, true),
+        };
+        let ids = self.ids;
+        let bb = self.tree.blackboard_mut();
+        bb.write(ids.fatigue_level, Value::Double(fatigue))?;
+        bb.write(ids.parcel_weight_kg, Value::Double(weight))?;
+        bb.write(ids.human_distance_m, Value::Double(distance))?;
+        bb.write(ids.human_sequence_completed, Value::Bool(completed))?;
+        bb.write(ids.robot_pose, Value::Str(xyz(state.tool_m)))?;
+        bb.write(
+            ids.robot_feedback,
+            Value::Str(state.feedback.clone().unwrap_or_default()),
+        )?;
+        let status = self.tree.tick_exactly_once()?;
+        self.ticks += 1;
+        let seq = self.tree.blackboard().sequence(ids.robot_command);
+        let mut command = None;
+        if seq != self.command_seq {
+            self.command_seq = seq;
+            let name = match self.tree.blackboard().value(ids.robot_command) {
+                Value::Str(s) => s.clone(),
+                other => {
+                    return Err(Error::Stage {
+                        stage: "decision",
+                        message: format!("robot_command holds {other:?}, not a step name"),
+                    });
+                }
+            };
+            let cmd = if name == "Stop" {
+                RobotCommand::Stop
+            } else {
+                let target = self.input.as_ref().and_then(|i| {
+                    i.grasp
+                        .target
+                        .as_ref()
+                        .map(|t| t.position_m)
+                        .or_else(|| i.bodies.first().copied().flatten().map(|b| b.position_m))
+                });
+                let target_m = match name.as_str() {
+                    "MoveToParcel" => target.map(|p| [p[0], p[1], p[2] + 0.25]),
+                    "MoveToContainer" => Some(self.container_m),
+                    "GoHoming" => Some(self.home_m),
+                    _ => None,
+                };
+                RobotCommand::Step {
+                    name,
+                    target_m,
+                    parcel_weight_kg: weight.lt(&f64::MAX).then_some(weight),
+                }
+            };
+            self.robot.command(&cmd, now_s)?;
+            self.commands += 1;
+            command = Some(cmd);
+        }
+        Ok(TickResult {
+            timestamp_s: now_s,
+            status,
+            command,
+            robot: state,
+        })
+    }
+}
