@@ -207,7 +207,8 @@ impl SimRobot {
             return m.to_m;
         }
         let u = (self.covered_m(d, (now_s - m.start_s).max(0.0)) / d).clamp(0.0, 1.0);
-        std::array::from_fn(|i| m.from_m[i] + (m.to_m[i] - m.from_m[i]) * u)
+        let ([a, b, c], [x, y, z]) = (m.from_m, m.to_m);
+        [a + (x - a) * u, b + (y - b) * u, c + (z - c) * u]
     }
 
     /// The tool position now.
@@ -242,7 +243,12 @@ impl Robot for SimRobot {
                     "GraspParcel" => (
                         from,
                         l.gripper_s,
-                        parcel_weight_kg.is_some_and(|w| !(w <= l.payload_kg)),
+                        parcel_weight_kg.is_some_and(|w| {
+                            !matches!(
+                                w.partial_cmp(&l.payload_kg),
+                                Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+                            )
+                        }),
                     ),
                     "ReleaseParcel" => (from, l.gripper_s, false),
                     "ExecuteHumanActions" => (from, l.human_handover_s, false),

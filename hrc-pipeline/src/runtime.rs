@@ -537,10 +537,7 @@ where
     let grasp_cfg = config.grasp;
     let grs = spawn("grasp", &failure, &control, move || {
         let mut stage = GraspStage::new(&grasp_cfg);
-        loop {
-            let (Ok(t), Ok(v)) = (trk_out_rx.recv(), vol_out_rx.recv()) else {
-                break;
-            };
+        while let (Ok(t), Ok(v)) = (trk_out_rx.recv(), vol_out_rx.recv()) {
             if t.p.index != v.index {
                 return Err(Error::Stage {
                     stage: "grasp",

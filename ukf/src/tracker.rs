@@ -840,15 +840,19 @@ impl Tracker {
             Filters::PaperJoint(f) => {
                 let (mut x, mut p) = (*f.x(), *f.p());
                 let p0 = self.paper_p0;
-                let init = paper_initial(pose);
-                for i in 0..10 {
-                    let r = 10 * index + i;
-                    x[r] = init[i];
-                    for c in 0..30 {
-                        p[(r, c)] = 0.0;
-                        p[(c, r)] = 0.0;
+                let rows = 10 * index..10 * index + 10;
+                for (r, v) in rows.clone().zip(paper_initial(pose)) {
+                    if let Some(slot) = x.get_mut(r) {
+                        *slot = v;
                     }
-                    p[(r, r)] = p0;
+                }
+                // Zero the body's rows and columns, then put P0 on its diagonal block.
+                p.rows_mut(10 * index, 10).fill(0.0);
+                p.columns_mut(10 * index, 10).fill(0.0);
+                for r in rows {
+                    if let Some(d) = p.get_mut((r, r)) {
+                        *d = p0;
+                    }
                 }
                 f.set_state(x, p)
             }
