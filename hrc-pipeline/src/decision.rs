@@ -296,3 +296,171 @@ impl<R: Robot> DecisionStage<R> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
+    use super::*;
+    use crate::robot::{SimRobot, SimRobotLimits};
+    use crate::stages::MeasuredParcel;
+    use hrc_owas::{Layout, Skeleton, StreamConfig, StreamingClassifier};
+
+    fn owas(level: f64) -> OwasOutput {
+        let mut s = StreamingClassifier::new(StreamConfig::default()).unwrap();
+        let k = hrc_owas::synth::BodyPose::standing().keypoints(Layout::Coco17);
+        OwasOutput {
+            assessment: s
+                .push(0.0, &Skeleton::new(Layout::Coco17, &k).unwrap(), None)
+                .unwrap(),
+            fatigue_level: level,
+            risky: level >= 0.6,
+            risk_rising: false,
+            sustained: false,
+        }
+    }
+
+    fn parcel(weight_kg: f64) -> MeasuredParcel {
+        MeasuredParcel {
+            id: 0,
+            timestamp_s: 0.0,
+            position_m: [0.0, 1.0, 0.25],
+            mask_pixels: 1000,
+            estimate: hrc_volumetric::Estimate {
+                mode: hrc_volumetric::Mode::Metric,
+                length_m: 0.4,
+                width_m: 0.3,
+                height_m: 0.25,
+                footprint_m2: 0.12,
+                volume_m3: 0.03,
+                volume_cm3: 30_000.0,
+                weight_kg,
+                weight_uncertainty_kg: 0.01,
+                height_uncertainty_m: 0.001,
+                valid_pixels: 1000,
+                support_pixels: 1000,
+                support_plane: None,
+            },
+        }
+    }
+
+    fn input(t: f64, level: f64, weight_kg: Option<f64>, hand_m: [f64; 3]) -> DecisionInput {
+        DecisionInput {
+            timestamp_s: t,
+            owas: owas(level),
+            action: None,
+            grasp: GraspOutput {
+                target: weight_kg.map(parcel),
+                ..GraspOutput::default()
+            },
+            bodies: [
+                None,
+                Some(BodyEstimate {
+                    position_m: hand_m,
+                    velocity_mps: [0.0; 3],
+                    orientation: [1.0, 0.0, 0.0, 0.0],
+                    angular_velocity_radps: None,
+                }),
+                None,
+            ],
+            joints_m: Vec::new(),
+        }
+    }
+
+    fn stage() -> DecisionStage<SimRobot> {
+        let home = [1.5, 1.5, 1.0];
+        let robot = SimRobot::new(home, SimRobotLimits::default()).unwrap();
+        DecisionStage::new(
+            &DecisionConfig::default(),
+            0.6,
+            16.0,
+            home,
+            [2.0, 0.0, 0.8],
+            robot,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_risky_posture_sends_the_robot_to_a_light_parcel_and_closeness_stops_it() {
+        let mut d = stage();
+        let far = [-1.0, -1.0, 1.0];
+        // Not risky: the tree fails at the fatigue check, nothing is sent.
+        assert_eq!(
+            d.assess(input(0.0, 0.33, Some(5.0), far)).unwrap().command,
+            None
+        );
+        // Risky with a 5 kg parcel: MoveToParcel, 0.25 m above the parcel's top.
+        let r = d.assess(input(0.1, 1.0, Some(5.0), far)).unwrap();
+        assert_eq!(r.status, Status::Running);
+        assert_eq!(
+            r.command,
+            Some(RobotCommand::Step {
+                name: "MoveToParcel".into(),
+                target_m: Some([0.0, 1.0, 0.5]),
+                parcel_weight_kg: Some(5.0),
+            })
+        );
+        // The operator's hand within 0.5 m of the tool: the reactive tree halts and stops.
+        let tool = d.robot().tool_m();
+        let r = d
+            .assess(input(
+                0.2,
+                1.0,
+                Some(5.0),
+                [tool[0] + 0.2, tool[1], tool[2]],
+            ))
+            .unwrap();
+        assert_eq!(r.command, Some(RobotCommand::Stop));
+        assert_eq!(d.commands(), 2);
+    }
+
+    #[test]
+    fn heavy_or_unmeasured_parcels_stay_with_the_human() {
+        let far = [-1.0, -1.0, 1.0];
+        let mut d = stage();
+        assert_eq!(
+            d.assess(input(0.0, 1.0, Some(18.0), far)).unwrap().command,
+            None
+        );
+        let mut d = stage();
+        assert_eq!(d.assess(input(0.0, 1.0, None, far)).unwrap().command, None);
+        // An operator never seen is at distance 0: unsafe.
+        let mut d = stage();
+        let mut i = input(0.0, 1.0, Some(5.0), far);
+        i.bodies = [None; 3];
+        assert_eq!(d.assess(i).unwrap().command, None);
+    }
+
+    #[test]
+    fn the_whole_takeover_runs_to_the_container_and_home() {
+        let mut d = stage();
+        let far = [-1.0, -1.0, 1.0];
+        let mut names = Vec::new();
+        let mut t = 0.0;
+        d.assess(input(t, 1.0, Some(5.0), far)).unwrap();
+        names.push("MoveToParcel".to_owned());
+        while t < 60.0 {
+            t += 0.02;
+            if let Some(RobotCommand::Step { name, .. }) = d.tick(t).unwrap().command {
+                names.push(name);
+            }
+        }
+        // With the fatigue still high, the tree starts over after homing.
+        assert!(names.len() > 9);
+        assert_eq!(
+            names[..9],
+            [
+                "MoveToParcel",
+                "MoveArmToGrasp",
+                "CorrectGrip",
+                "GraspParcel",
+                "LiftParcel",
+                "MoveToContainer",
+                "ReleaseParcel",
+                "GoHoming",
+                "MoveToParcel",
+            ]
+            .map(String::from)
+        );
+    }
+}

@@ -1242,3 +1242,129 @@ impl FrameSource for Workcell {
         self.time_of(self.frame).map(|(_, t)| t)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
+    use super::*;
+
+    fn paper() -> Workcell {
+        Workcell::new(Scenario::builtin("paper").unwrap(), 1, Layout::Coco17).unwrap()
+    }
+
+    #[test]
+    fn truth_codes_come_from_the_generating_angles() {
+        let th = PostureThresholds::default();
+        let dims = BodyDimensions::default();
+        let code = |p: &BodyPose, walking: bool, kg: f64| {
+            truth_code(
+                p,
+                &p.keypoints(Layout::Coco17),
+                walking,
+                Load::from_kg(kg).unwrap(),
+                &th,
+            )
+            .to_string()
+        };
+        let stand = neutral(dims);
+        assert_eq!(code(&stand, false, 0.0), "1121");
+        assert_eq!(code(&stand, true, 0.0), "1171");
+        let stoop = bend_pose(stand, LiftStyle::Stoop, 0.0, 0.0, [0.0, 0.5], 0.3);
+        assert!(stoop.trunk_flexion_rad > 1.0);
+        assert_eq!(code(&stoop, false, 0.0), "2121");
+        let squat = bend_pose(
+            stand,
+            LiftStyle::Squat,
+            0.0,
+            35f64.to_radians(),
+            [0.0, 0.5],
+            0.35,
+        );
+        assert_eq!(code(&squat, false, 15.0), "4142");
+        let shelf = with_arms(stand, 2.6, 0.25);
+        assert_eq!(code(&shelf, false, 25.0), "1323");
+        // The bent pose puts the wrists where it was asked to.
+        assert!((wrists(&stoop).z - 0.3).abs() < 1e-6);
+        let w = wrists(&squat);
+        assert!(
+            (w.x - 0.0).abs() < 1e-6 && (w.y - 0.5).abs() < 1e-6,
+            "{w:?}"
+        );
+    }
+
+    #[test]
+    fn the_paper_timeline_has_40_trials_and_parcels() {
+        let w = paper();
+        assert_eq!(w.trials().len(), 40);
+        assert_eq!(w.trials().iter().filter(|t| t.grasp).count(), 30);
+        assert_eq!(w.parcels().len(), 40);
+        for t in w.trials() {
+            assert!(t.start_s < t.end_s);
+            if let Some(g) = t.grasp_s {
+                assert!(g > t.start_s && g < t.end_s);
+            }
+            let p = &w.parcels()[t.parcel];
+            assert!(p.spawn_s <= t.start_s && p.remove_s <= t.end_s + 1e-9);
+        }
+        let medium = w
+            .parcels()
+            .into_iter()
+            .find(|p| p.kind == "medium")
+            .unwrap();
+        assert!((medium.volumetric_weight_kg - 0.4 * 0.3 * 0.25 * 1e6 / 6000.0).abs() < 1e-9);
+        assert_eq!(medium.weight_kg, 7.5);
+    }
+
+    #[test]
+    fn a_seed_reproduces_the_frames_and_the_parcel_moves_with_the_hands() {
+        let clock = Clock::start();
+        let (mut a, mut b) = (paper(), paper());
+        let mut c = Workcell::new(Scenario::builtin("paper").unwrap(), 2, Layout::Coco17).unwrap();
+        let mut held_frames = 0;
+        for _ in 0..400 {
+            let (fa, fb, fc) = (
+                a.next_frame(&clock).unwrap().unwrap(),
+                b.next_frame(&clock).unwrap().unwrap(),
+                c.next_frame(&clock).unwrap().unwrap(),
+            );
+            // Missing joints are NaN, so compare the printed values (NaN prints equal).
+            let dbg = |f: &Frame| (format!("{:?}", f.simulated), format!("{:?}", f.truth));
+            let (da, db, dc) = (dbg(&fa), dbg(&fb), dbg(&fc));
+            assert!(da == db, "same seed, different frame {}", fa.index);
+            assert!(da.1 == dc.1, "the truth does not depend on the seed");
+            assert!(da.0 != dc.0, "another seed, same noise");
+            let t = fa.truth.unwrap();
+            if t.holding.is_some() {
+                held_frames += 1;
+                let (Some(p), Some(l), Some(r)) = (t.bodies[0], t.bodies[1], t.bodies[2]) else {
+                    panic!("held parcel without bodies");
+                };
+                let mid = [0, 1, 2].map(|i| (l.position_m[i] + r.position_m[i]) / 2.0);
+                let d = (0..3)
+                    .map(|i| (p.position_m[i] - mid[i]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                assert!(d < 0.3, "parcel {d} m from the hands");
+            }
+        }
+        assert!(held_frames > 100);
+        // The depth image is rendered only when the resting parcels change.
+        assert!(a.renders() <= 3, "{}", a.renders());
+    }
+
+    #[test]
+    fn a_blackout_skips_frames_and_the_run_ends() {
+        let clock = Clock::start();
+        let mut w = Workcell::new(Scenario::builtin("faults").unwrap(), 1, Layout::Coco17)
+            .unwrap()
+            .with_duration(5.0);
+        let mut times = Vec::new();
+        while let Some(f) = w.next_frame(&clock).unwrap() {
+            times.push(f.timestamp_s);
+        }
+        // 150 frames in 5 s, minus the 45 of the 1.5 s blackout from 3.0 s.
+        assert_eq!(times.len(), 105);
+        let gap = times.windows(2).map(|p| p[1] - p[0]).fold(0.0, f64::max);
+        assert!((gap - 1.5 - 1.0 / 30.0).abs() < 1e-9, "{gap}");
+    }
+}

@@ -334,3 +334,119 @@ impl SkeletonActionRecognizer {
         Ok(self.state)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
+    use super::*;
+
+    /// COCO-17 joints of a figure facing +y with its pelvis at `(x, y)`: trunk tilted forward
+    /// by `tilt`, wrists `forward` m ahead of the pelvis at height `hands_z`.
+    fn figure(x: f64, y: f64, tilt: f64, forward: f64, hands_z: f64) -> Vec<Option<[f64; 3]>> {
+        let mut j = vec![None; 17];
+        let (pz, trunk) = (0.94, 0.52);
+        let sh = [x, y + trunk * tilt.sin(), pz + trunk * tilt.cos()];
+        j[5] = Some([sh[0] - 0.18, sh[1], sh[2]]);
+        j[6] = Some([sh[0] + 0.18, sh[1], sh[2]]);
+        j[11] = Some([x - 0.12, y, pz]);
+        j[12] = Some([x + 0.12, y, pz]);
+        j[13] = Some([x - 0.12, y, 0.51]);
+        j[14] = Some([x + 0.12, y, 0.51]);
+        j[15] = Some([x - 0.12, y, 0.08]);
+        j[16] = Some([x + 0.12, y, 0.08]);
+        j[9] = Some([x - 0.18, y + forward, hands_z]);
+        j[10] = Some([x + 0.18, y + forward, hands_z]);
+        j
+    }
+
+    #[test]
+    fn a_pick_carry_place_cycle_is_recognised_in_order() {
+        let mut rec = SkeletonActionRecognizer::new(Layout::Coco17).unwrap();
+        let mut t = 0.0;
+        let mut run = |rec: &mut SkeletonActionRecognizer,
+                       frames: usize,
+                       f: &dyn Fn(usize) -> Vec<Option<V3>>| {
+            let mut last = None;
+            for k in 0..frames {
+                t += 1.0 / 30.0;
+                last = rec.push(t, &f(k)).unwrap();
+            }
+            last
+        };
+        assert_eq!(
+            run(&mut rec, 30, &|_| figure(0.0, 0.0, 0.0, 0.02, 0.87)),
+            None
+        );
+        // Bending 60 degrees to the parcel, then rising with it in front.
+        assert_eq!(
+            run(&mut rec, 30, &|_| figure(0.0, 0.0, 1.05, 0.5, 0.4)),
+            Some(SkeletonAction::Lifting)
+        );
+        assert_eq!(
+            run(&mut rec, 15, &|_| figure(0.0, 0.0, 0.05, 0.33, 1.05)),
+            Some(SkeletonAction::Lifting)
+        );
+        // Walking at 1.2 m/s with the hands in front.
+        assert_eq!(
+            run(&mut rec, 45, &|k| figure(
+                0.0,
+                0.04 * k as f64,
+                0.05,
+                0.33,
+                1.05
+            )),
+            Some(SkeletonAction::Carrying)
+        );
+        // Stopping to put it down.
+        let y = 0.04 * 44.0;
+        assert_eq!(
+            run(&mut rec, 30, &|_| figure(0.0, y, 0.8, 0.45, 0.5)),
+            Some(SkeletonAction::Repositioning)
+        );
+        // Upright, arms down: done.
+        assert_eq!(
+            run(&mut rec, 30, &|_| figure(0.0, y, 0.0, 0.02, 0.87)),
+            None
+        );
+        // Walking empty-handed is no action.
+        assert_eq!(
+            run(&mut rec, 45, &|k| figure(
+                0.0,
+                y + 0.04 * k as f64,
+                0.0,
+                0.05,
+                0.87
+            )),
+            None
+        );
+    }
+
+    #[test]
+    fn missing_joints_keep_the_state_and_time_must_advance() {
+        let mut rec = SkeletonActionRecognizer::new(Layout::MediaPipe33).unwrap();
+        assert_eq!(rec.push(0.0, &vec![None; 33]).unwrap(), None);
+        assert!(rec.push(0.0, &vec![None; 33]).is_err());
+        assert!(rec.push(f64::NAN, &vec![None; 33]).is_err());
+        // A reach that rises without walking off with anything ends as no action.
+        let mut rec = SkeletonActionRecognizer::new(Layout::Coco17).unwrap();
+        let mut t = 0.0;
+        for _ in 0..10 {
+            t += 1.0 / 30.0;
+            rec.push(t, &figure(0.0, 0.0, 1.0, 0.5, 0.5)).unwrap();
+        }
+        assert_eq!(rec.state(), Some(SkeletonAction::Lifting));
+        for _ in 0..10 {
+            t += 1.0 / 30.0;
+            assert_eq!(
+                rec.push(t, &vec![None; 17]).unwrap(),
+                Some(SkeletonAction::Lifting)
+            );
+        }
+        for k in 0..30 {
+            t += 1.0 / 30.0;
+            rec.push(t, &figure(0.0, -0.04 * k as f64, 0.0, 0.0, 0.87))
+                .unwrap();
+        }
+        assert_eq!(rec.state(), None);
+    }
+}
