@@ -41,8 +41,11 @@ pub struct Config {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SourceConfig {
-    /// `sim` (the simulated workcell; the only source of this release).
+    /// `sim` (the simulated workcell) or `recording` (a recorded colour + depth session
+    /// directory, see `docs/recording.md`; needs the `onnx` feature and `models`).
     pub kind: String,
+    /// The recording's directory (`kind = "recording"`).
+    pub path: Option<PathBuf>,
     /// Built-in scenario name or TOML path.
     pub scenario: String,
     /// Seed of the simulation.
@@ -57,6 +60,7 @@ impl Default for SourceConfig {
     fn default() -> Self {
         Self {
             kind: "sim".into(),
+            path: None,
             scenario: "paper".into(),
             seed: 1,
             seconds: None,
@@ -105,13 +109,40 @@ pub enum RunMode {
     Fast,
 }
 
-/// Optional models.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+/// The ONNX models that perceive real frames (a `recording` source; `onnx` feature).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ModelsConfig {
-    /// A SlowOnly ONNX model for action recognition (needs colour frames and the `onnx`
-    /// feature); without it the skeleton-based recogniser runs.
+    /// A YOLO11-seg model whose classes include `parcel_class` and `hand_class`.
+    pub segmentation: Option<PathBuf>,
+    /// The segmentation class name of parcels.
+    pub parcel_class: String,
+    /// The segmentation class name of hands.
+    pub hand_class: String,
+    /// A YOLO11-pose model (COCO-17 keypoints) for the operator's skeleton.
+    pub pose: Option<PathBuf>,
+    /// A SlowOnly model (8-frame clips every 4th frame) for the action; without it the
+    /// skeleton-based recogniser runs. Its labels must include the paper's three
+    /// (`lifting`, `carrying`, `repositioning`).
     pub slowonly: Option<PathBuf>,
+    /// Smallest detection score kept.
+    pub min_score: f64,
+    /// ONNX Runtime intra-op threads per model (0: its default).
+    pub threads: usize,
+}
+
+impl Default for ModelsConfig {
+    fn default() -> Self {
+        Self {
+            segmentation: None,
+            parcel_class: "parcel".into(),
+            hand_class: "hand".into(),
+            pose: None,
+            slowonly: None,
+            min_score: 0.25,
+            threads: 1,
+        }
+    }
 }
 
 /// The skeleton from perception.
@@ -355,13 +386,49 @@ impl Config {
                 bad(name, format!("{v}: must be finite and > 0"))
             }
         };
-        if self.source.kind != "sim" {
+        match self.source.kind.as_str() {
+            "sim" => {
+                if self.models.segmentation.is_some()
+                    || self.models.pose.is_some()
+                    || self.models.slowonly.is_some()
+                {
+                    return bad(
+                        "models",
+                        "the simulated workcell renders no colour, so it runs the simulated \
+                         perception; models need a source with colour frames (source.kind = \
+                         \"recording\")"
+                            .into(),
+                    );
+                }
+            }
+            "recording" => {
+                if self.source.path.is_none() {
+                    return bad(
+                        "source.path",
+                        "a recording source needs its directory".into(),
+                    );
+                }
+                if self.models.pose.is_none() {
+                    return bad(
+                        "models.pose",
+                        "a recording source needs a pose model".into(),
+                    );
+                }
+                if !cfg!(feature = "onnx") {
+                    return bad(
+                        "source.kind",
+                        "'recording' runs ONNX models: build with --features onnx".into(),
+                    );
+                }
+            }
+            other => {
+                return bad("source.kind", format!("'{other}': sim or recording"));
+            }
+        }
+        if !(self.models.min_score.is_finite() && (0.0..=1.0).contains(&self.models.min_score)) {
             return bad(
-                "source.kind",
-                format!(
-                    "'{}': this release has the simulated workcell only ('sim')",
-                    self.source.kind
-                ),
+                "models.min_score",
+                format!("{}: must be in [0, 1]", self.models.min_score),
             );
         }
         if !matches!(
@@ -460,17 +527,6 @@ impl Config {
                 format!(
                     "'{}': this release has the simulated robot only ('sim')",
                     self.robot.kind
-                ),
-            );
-        }
-        if let Some(p) = &self.models.slowonly {
-            return bad(
-                "models.slowonly",
-                format!(
-                    "{}: SlowOnly needs colour frames, and the simulated workcell (the only source \
-                     of this release) renders none; remove the option to use the skeleton-based \
-                     recogniser",
-                    p.display()
                 ),
             );
         }

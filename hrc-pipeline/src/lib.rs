@@ -15,7 +15,10 @@ pub mod config;
 pub mod decision;
 pub mod frame;
 pub mod metrics;
+#[cfg(feature = "onnx")]
+pub mod models;
 pub mod observation;
+pub mod recording;
 pub mod robot;
 pub mod runtime;
 pub mod scenario;

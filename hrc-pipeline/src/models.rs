@@ -1,0 +1,1 @@
+//! ONNX model perception (work in progress).

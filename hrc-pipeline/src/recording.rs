@@ -1,0 +1,1 @@
+//! Recorded sessions (work in progress).
