@@ -46,6 +46,8 @@ pub struct TickResult {
     pub timestamp_s: f64,
     /// The root's status.
     pub status: Status,
+    /// The root's status differs from the previous tick's.
+    pub status_changed: bool,
     /// The command sent to the robot on this tick, if any.
     pub command: Option<RobotCommand>,
     /// The robot's state before the tick.
@@ -78,6 +80,7 @@ pub struct DecisionStage<R: Robot> {
     ticks: u64,
     commands: u64,
     running: bool,
+    last_status: Option<Status>,
 }
 
 fn entry(tree: &Tree, key: &'static str) -> Result<EntryId> {
@@ -149,6 +152,7 @@ impl<R: Robot> DecisionStage<R> {
             ticks: 0,
             commands: 0,
             running: false,
+            last_status: None,
         })
     }
 
@@ -249,6 +253,8 @@ impl<R: Robot> DecisionStage<R> {
         )?;
         let status = self.tree.tick_exactly_once()?;
         self.ticks += 1;
+        let status_changed = self.last_status != Some(status);
+        self.last_status = Some(status);
         let seq = self.tree.blackboard().sequence(ids.robot_command);
         let mut command = None;
         if seq != self.command_seq {
@@ -291,6 +297,7 @@ impl<R: Robot> DecisionStage<R> {
         Ok(TickResult {
             timestamp_s: now_s,
             status,
+            status_changed,
             command,
             robot: state,
         })

@@ -76,7 +76,22 @@ pub struct SimRobotLimits {
     pub correct_grip_s: f64,
     /// Handing over to the human (`ExecuteHumanActions`), seconds.
     pub human_handover_s: f64,
+    /// Height of the arm's mount on the base, metres.
+    pub mount_height_m: f64,
+    /// Where the base stands relative to the tool's home, metres (x, y).
+    pub base_offset_m: [f64; 2],
+    /// Base and shoulder joint speed, rad/s (UR16e: 120 deg/s).
+    pub shoulder_joint_speed_radps: f64,
+    /// Elbow joint speed, rad/s (UR16e: 180 deg/s).
+    pub elbow_joint_speed_radps: f64,
 }
+
+/// UR16e: shoulder above the mount, metres (DH `d1`).
+pub const UR16E_SHOULDER_HEIGHT_M: f64 = 0.1807;
+/// UR16e: upper arm, metres (DH `a2`).
+pub const UR16E_UPPER_ARM_M: f64 = 0.4784;
+/// UR16e: forearm, metres (DH `a3`).
+pub const UR16E_FOREARM_M: f64 = 0.36;
 
 impl Default for SimRobotLimits {
     fn default() -> Self {
@@ -89,6 +104,10 @@ impl Default for SimRobotLimits {
             gripper_s: 0.6,
             correct_grip_s: 0.4,
             human_handover_s: 2.0,
+            mount_height_m: 0.5,
+            base_offset_m: [-0.45, 0.0],
+            shoulder_joint_speed_radps: 120f64.to_radians(),
+            elbow_joint_speed_radps: 180f64.to_radians(),
         }
     }
 }
@@ -107,9 +126,10 @@ struct Motion {
 }
 
 /// The simulated arm and base: the tool moves on straight lines with a trapezoidal speed
-/// profile within the speed and acceleration limits; a target beyond the arm's reach first
-/// drives the base (at its speed) until it is in reach; grasping a parcel above the payload
-/// fails (`GraspParcel:failed`).
+/// profile within the tool speed and acceleration limits, slowed down when the base, shoulder
+/// or elbow joint (a two-link model of the UR16e) would exceed its speed limit; a target
+/// beyond the arm's reach first drives the base (at its speed) until it is in reach; grasping
+/// a parcel above the payload fails (`GraspParcel:failed`).
 #[derive(Debug, Clone)]
 pub struct SimRobot {
     limits: SimRobotLimits,
@@ -126,7 +146,7 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 
 impl SimRobot {
-    /// A robot with its tool at `home_m`, the base below it.
+    /// A robot with its tool at `home_m`, the base at `home_m + limits.base_offset_m`.
     pub fn new(home_m: [f64; 3], limits: SimRobotLimits) -> Result<Self> {
         for (name, v) in [
             ("tool_speed_mps", limits.tool_speed_mps),
@@ -134,6 +154,11 @@ impl SimRobot {
             ("reach_m", limits.reach_m),
             ("base_speed_mps", limits.base_speed_mps),
             ("payload_kg", limits.payload_kg),
+            (
+                "shoulder_joint_speed_radps",
+                limits.shoulder_joint_speed_radps,
+            ),
+            ("elbow_joint_speed_radps", limits.elbow_joint_speed_radps),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(Error::Config {
@@ -146,6 +171,7 @@ impl SimRobot {
             ("gripper_s", limits.gripper_s),
             ("correct_grip_s", limits.correct_grip_s),
             ("human_handover_s", limits.human_handover_s),
+            ("mount_height_m", limits.mount_height_m),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(Error::Config {
@@ -154,7 +180,11 @@ impl SimRobot {
                 });
             }
         }
-        if !home_m.iter().all(|v| v.is_finite()) {
+        if !home_m
+            .iter()
+            .chain(&limits.base_offset_m)
+            .all(|v| v.is_finite())
+        {
             return Err(Error::Config {
                 name: "robot.home_m".into(),
                 message: format!("{home_m:?}: must be finite"),
@@ -162,7 +192,11 @@ impl SimRobot {
         }
         Ok(Self {
             limits,
-            base_m: [home_m[0], home_m[1], 0.0],
+            base_m: [
+                home_m[0] + limits.base_offset_m[0],
+                home_m[1] + limits.base_offset_m[1],
+                0.0,
+            ],
             tool_m: home_m,
             motion: None,
             feedback: None,
@@ -180,6 +214,43 @@ impl SimRobot {
         } else {
             2.0 * (d / a).sqrt()
         }
+    }
+
+    /// Base yaw, shoulder and elbow angles of the arm reaching `p` from the base at `base`
+    /// (a planar two-link model of the UR16e's first three joints; targets out of reach
+    /// are clamped to the reachable shell).
+    fn joints(&self, base: [f64; 3], p: [f64; 3]) -> [f64; 3] {
+        let (l1, l2) = (UR16E_UPPER_ARM_M, UR16E_FOREARM_M);
+        let (dx, dy) = (p[0] - base[0], p[1] - base[1]);
+        let r = (dx * dx + dy * dy).sqrt();
+        let z = p[2] - self.limits.mount_height_m - UR16E_SHOULDER_HEIGHT_M;
+        let d = (r * r + z * z)
+            .sqrt()
+            .clamp((l1 - l2).abs() + 1e-6, l1 + l2 - 1e-6);
+        let elbow = std::f64::consts::PI
+            - ((l1 * l1 + l2 * l2 - d * d) / (2.0 * l1 * l2))
+                .clamp(-1.0, 1.0)
+                .acos();
+        let shoulder = z.atan2(r)
+            + ((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d))
+                .clamp(-1.0, 1.0)
+                .acos();
+        [dy.atan2(dx), shoulder, elbow]
+    }
+
+    /// The slowest joint's time for a move from `from` to `to`, seconds.
+    fn joint_time_s(&self, from: [f64; 3], to: [f64; 3]) -> f64 {
+        let ([b0, s0, e0], [b1, s1, e1]) =
+            (self.joints(self.base_m, from), self.joints(self.base_m, to));
+        let turn = (b1 - b0 + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI;
+        let (ws, we) = (
+            self.limits.shoulder_joint_speed_radps,
+            self.limits.elbow_joint_speed_radps,
+        );
+        (turn.abs() / ws)
+            .max((s1 - s0).abs() / ws)
+            .max((e1 - e0).abs() / we)
     }
 
     /// Distance covered after `t` seconds of a move of `d` metres.
@@ -203,10 +274,12 @@ impl SimRobot {
 
     fn tool_at(&self, m: &Motion, now_s: f64) -> [f64; 3] {
         let d = dist(m.from_m, m.to_m);
-        if d <= 0.0 {
+        if d <= 0.0 || m.move_s <= 0.0 {
             return m.to_m;
         }
-        let u = (self.covered_m(d, (now_s - m.start_s).max(0.0)) / d).clamp(0.0, 1.0);
+        // A joint-limited move follows the same profile, slowed down.
+        let slow = self.move_time_s(d) / m.move_s;
+        let u = (self.covered_m(d, (now_s - m.start_s).max(0.0) * slow) / d).clamp(0.0, 1.0);
         let ([a, b, c], [x, y, z]) = (m.from_m, m.to_m);
         [a + (x - a) * u, b + (y - b) * u, c + (z - c) * u]
     }
@@ -271,7 +344,9 @@ impl Robot for SimRobot {
                     start_s: now_s,
                     from_m: from,
                     to_m: to,
-                    move_s: self.move_time_s(dist(from, to)),
+                    move_s: self
+                        .move_time_s(dist(from, to))
+                        .max(self.joint_time_s(from, to)),
                     dwell_s: dwell + drive_m / l.base_speed_mps,
                     fail,
                 });
@@ -315,7 +390,12 @@ mod tests {
 
     #[test]
     fn moves_with_the_trapezoidal_profile_and_reports_done() {
-        let mut r = SimRobot::new([0.0, 0.0, 1.0], SimRobotLimits::default()).unwrap();
+        // The base 0.5 m to the side: the joints stay within their limits on this move.
+        let limits = SimRobotLimits {
+            base_offset_m: [0.0, -0.5],
+            ..SimRobotLimits::default()
+        };
+        let mut r = SimRobot::new([0.0, 0.0, 1.0], limits).unwrap();
         let cmd = RobotCommand::Step {
             name: "MoveToParcel".into(),
             target_m: Some([0.5, 0.0, 1.0]),
@@ -357,8 +437,42 @@ mod tests {
     }
 
     #[test]
+    fn joint_speed_limits_slow_down_a_turn_about_the_base() {
+        // The base at the origin, the tool 0.6 m in front of it.
+        let at_origin = |tool_speed_mps: f64, tool_accel_mps2: f64| SimRobotLimits {
+            base_offset_m: [-0.6, 0.0],
+            tool_speed_mps,
+            tool_accel_mps2,
+            ..SimRobotLimits::default()
+        };
+        let half_turn = RobotCommand::Step {
+            name: "MoveToParcel".into(),
+            target_m: Some([-0.6, 0.001, 1.0]),
+            parcel_weight_kg: None,
+        };
+        // At 0.5 m/s the 1.2 m line takes 1.2 / 0.5 + 0.5 / 1.5 = 2.73 s, longer than the
+        // base joint's half turn at 120 deg/s (1.5 s): the line sets the time.
+        let mut r = SimRobot::new([0.6, 0.0, 1.0], at_origin(0.5, 1.5)).unwrap();
+        r.command(&half_turn, 0.0).unwrap();
+        assert!(r.update(2.72).unwrap().running.is_some());
+        assert!(r.update(2.74).unwrap().feedback.is_some());
+        // A 5 m/s tool would take 0.34 s; the base joint's 1.5 s sets the time.
+        let mut r = SimRobot::new([0.6, 0.0, 1.0], at_origin(5.0, 50.0)).unwrap();
+        r.command(&half_turn, 0.0).unwrap();
+        assert!(r.update(1.49).unwrap().running.is_some());
+        assert!(r.update(1.51).unwrap().feedback.is_some());
+    }
+
+    #[test]
     fn out_of_reach_drives_the_base_first() {
-        let mut r = SimRobot::new([0.0, 0.0, 1.0], SimRobotLimits::default()).unwrap();
+        // Fast joints, the base under the tool: only the drive and the line count.
+        let limits = SimRobotLimits {
+            base_offset_m: [0.0, 0.0],
+            shoulder_joint_speed_radps: 100.0,
+            elbow_joint_speed_radps: 100.0,
+            ..SimRobotLimits::default()
+        };
+        let mut r = SimRobot::new([0.0, 0.0, 1.0], limits).unwrap();
         let cmd = RobotCommand::Step {
             name: "MoveToParcel".into(),
             target_m: Some([2.0, 0.0, 0.5]),

@@ -653,6 +653,9 @@ where
                 return Ok(());
             }
             let r = stage.tick(now_s)?;
+            if r.status_changed {
+                events.write(&json!({"type": "bt", "t_s": now_s, "status": format!("{:?}", r.status), "tick": "fixed"}))?;
+            }
             if let Some(cmd) = &r.command {
                 if *cmd == RobotCommand::Stop {
                     stats.stops += 1;
@@ -805,6 +808,9 @@ where
                     Some(SkeletonAction::Carrying | SkeletonAction::Repositioning)
                 );
             let r = stage.assess(input)?;
+            if r.status_changed {
+                events.write(&json!({"type": "bt", "t_s": t, "status": format!("{:?}", r.status), "tick": "assessment"}))?;
+            }
             let sent_ns = dec_clock.now_ns();
             dec_control.assessed.fetch_add(1, Ordering::Relaxed);
             if let Some(cmd) = &r.command {
