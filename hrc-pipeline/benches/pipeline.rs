@@ -295,8 +295,7 @@ fn stages(c: &mut Criterion) {
         });
     });
 
-    let mut limits = config.robot.limits;
-    limits.payload_kg = scenario.robot.payload_kg;
+    let limits = config.robot.limits;
     let robot = SimRobot::new(scenario.robot.home_m, limits).expect("the simulated robot");
     let mut decision = DecisionStage::new(
         &config.decision,

@@ -240,6 +240,12 @@ pub struct GraspConfig {
     pub release_m: f64,
     /// Parcel size used before it is measured, metres.
     pub default_size_m: [f64; 3],
+    /// The tracked parcel is a measured parcel resting within this horizontal distance,
+    /// metres.
+    pub target_radius_m: f64,
+    /// The tracked parcel jumping this far between frames is another parcel (the intention
+    /// starts over), metres.
+    pub jump_m: f64,
 }
 
 impl Default for GraspConfig {
@@ -252,6 +258,8 @@ impl Default for GraspConfig {
             lift_mps: 0.08,
             release_m: 0.35,
             default_size_m: [0.3, 0.3, 0.3],
+            target_radius_m: 0.25,
+            jump_m: 0.5,
         }
     }
 }
@@ -414,6 +422,16 @@ impl Config {
                         "a recording source needs a pose model".into(),
                     );
                 }
+                if self.source.layout != "coco17" {
+                    return bad(
+                        "source.layout",
+                        format!(
+                            "'{}': a recording's skeleton comes from the YOLO11-pose model, whose \
+                             layout is coco17",
+                            self.source.layout
+                        ),
+                    );
+                }
                 if !cfg!(feature = "onnx") {
                     return bad(
                         "source.kind",
@@ -467,7 +485,10 @@ impl Config {
         }
         positive("tracking.reset_jump_m", self.tracking.reset_jump_m)?;
         positive("tracking.lost_after_s", self.tracking.lost_after_s)?;
-        self.owas.validate()?;
+        self.owas.validate().map_err(|e| Error::Config {
+            name: "owas".into(),
+            message: e.to_string(),
+        })?;
         if !(self.fatigue.threshold.is_finite() && (0.0..=1.0).contains(&self.fatigue.threshold)) {
             return bad(
                 "fatigue.threshold",
@@ -488,6 +509,8 @@ impl Config {
             ("grasp.dwell_s", g.dwell_s),
             ("grasp.lift_mps", g.lift_mps),
             ("grasp.release_m", g.release_m),
+            ("grasp.target_radius_m", g.target_radius_m),
+            ("grasp.jump_m", g.jump_m),
         ] {
             positive(n, v)?;
         }
@@ -520,6 +543,17 @@ impl Config {
         }
         if !(self.decision.human_memory_s.is_finite() && self.decision.human_memory_s >= 0.0) {
             return bad("decision.human_memory_s", "must be >= 0".into());
+        }
+        self.robot.limits.validate()?;
+        for (name, p) in [
+            ("robot.home_m", self.robot.home_m),
+            ("robot.container_m", self.robot.container_m),
+        ] {
+            if let Some(p) = p
+                && !p.iter().all(|v| v.is_finite())
+            {
+                return bad(name, format!("{p:?}: must be finite"));
+            }
         }
         if self.robot.kind != "sim" {
             return bad(

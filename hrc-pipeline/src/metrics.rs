@@ -234,6 +234,7 @@ pub struct Metrics {
     pub end_to_end: Histogram,
     parcels: Vec<ParcelTruth>,
     timeline_s: f64,
+    factor_cm3_per_kg: f64,
     first_s: Option<f64>,
     last_s: f64,
     frames: u64,
@@ -281,9 +282,11 @@ fn shares(c: &[u64; 4]) -> [f64; 4] {
 }
 
 impl Metrics {
-    /// Metrics for a run whose parcels are `parcels`, on a timeline of `timeline_s`.
-    pub fn new(parcels: Vec<ParcelTruth>, timeline_s: f64) -> Self {
+    /// Metrics for a run whose parcels are `parcels`, on a timeline of `timeline_s`, their
+    /// real volumetric weights at `factor_cm3_per_kg` (the one the estimates use).
+    pub fn new(parcels: Vec<ParcelTruth>, timeline_s: f64, factor_cm3_per_kg: f64) -> Self {
         Self {
+            factor_cm3_per_kg,
             pose_latency: Histogram::default(),
             response: Histogram::default(),
             end_to_end: Histogram::default(),
@@ -475,9 +478,9 @@ impl Metrics {
             .filter(|(d, _)| *d <= 0.3)
             .min_by(|a, b| a.0.total_cmp(&b.0))?
             .1;
-        let e = (m.estimate.weight_kg - real.volumetric_weight_kg).abs()
-            / real.volumetric_weight_kg
-            * 100.0;
+        let [l, w, h] = real.size_m;
+        let real_kg = l * w * h * 1e6 / self.factor_cm3_per_kg;
+        let e = (m.estimate.weight_kg - real_kg).abs() / real_kg * 100.0;
         self.vol_errors.push(e);
         Some(e)
     }

@@ -1,6 +1,6 @@
 //! Bounded queues between the stages.
 //!
-//! A [`Queue`] has a fixed capacity. [`Sender::push`] never blocks: when the queue is full
+//! A queue ([`queue`]) has a fixed capacity. [`Sender::push`] never blocks: when the queue is full
 //! it drops the oldest message and counts it, which is what a camera needs (a late frame is
 //! worth less than the newest one). [`Sender::push_wait`] waits for room instead; the
 //! simulated camera uses it in `--fast` mode, where the "camera" is the simulation itself and

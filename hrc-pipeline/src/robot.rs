@@ -86,6 +86,51 @@ pub struct SimRobotLimits {
     pub elbow_joint_speed_radps: f64,
 }
 
+impl SimRobotLimits {
+    /// Checks every limit; errors are named `robot.limits.NAME`.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name: &str, message: String| {
+            Err(Error::Config {
+                name: format!("robot.limits.{name}"),
+                message,
+            })
+        };
+        for (name, v) in [
+            ("tool_speed_mps", self.tool_speed_mps),
+            ("tool_accel_mps2", self.tool_accel_mps2),
+            ("reach_m", self.reach_m),
+            ("base_speed_mps", self.base_speed_mps),
+            ("payload_kg", self.payload_kg),
+            (
+                "shoulder_joint_speed_radps",
+                self.shoulder_joint_speed_radps,
+            ),
+            ("elbow_joint_speed_radps", self.elbow_joint_speed_radps),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(name, format!("{v}: must be finite and > 0"));
+            }
+        }
+        for (name, v) in [
+            ("gripper_s", self.gripper_s),
+            ("correct_grip_s", self.correct_grip_s),
+            ("human_handover_s", self.human_handover_s),
+            ("mount_height_m", self.mount_height_m),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(name, format!("{v}: must be finite and >= 0"));
+            }
+        }
+        if !self.base_offset_m.iter().all(|v| v.is_finite()) {
+            return bad(
+                "base_offset_m",
+                format!("{:?}: must be finite", self.base_offset_m),
+            );
+        }
+        Ok(())
+    }
+}
+
 /// UR16e: shoulder above the mount, metres (DH `d1`).
 pub const UR16E_SHOULDER_HEIGHT_M: f64 = 0.1807;
 /// UR16e: upper arm, metres (DH `a2`).
@@ -148,43 +193,8 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 impl SimRobot {
     /// A robot with its tool at `home_m`, the base at `home_m + limits.base_offset_m`.
     pub fn new(home_m: [f64; 3], limits: SimRobotLimits) -> Result<Self> {
-        for (name, v) in [
-            ("tool_speed_mps", limits.tool_speed_mps),
-            ("tool_accel_mps2", limits.tool_accel_mps2),
-            ("reach_m", limits.reach_m),
-            ("base_speed_mps", limits.base_speed_mps),
-            ("payload_kg", limits.payload_kg),
-            (
-                "shoulder_joint_speed_radps",
-                limits.shoulder_joint_speed_radps,
-            ),
-            ("elbow_joint_speed_radps", limits.elbow_joint_speed_radps),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::Config {
-                    name: format!("robot.{name}"),
-                    message: format!("{v}: must be finite and > 0"),
-                });
-            }
-        }
-        for (name, v) in [
-            ("gripper_s", limits.gripper_s),
-            ("correct_grip_s", limits.correct_grip_s),
-            ("human_handover_s", limits.human_handover_s),
-            ("mount_height_m", limits.mount_height_m),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::Config {
-                    name: format!("robot.{name}"),
-                    message: format!("{v}: must be finite and >= 0"),
-                });
-            }
-        }
-        if !home_m
-            .iter()
-            .chain(&limits.base_offset_m)
-            .all(|v| v.is_finite())
-        {
+        limits.validate()?;
+        if !home_m.iter().all(|v| v.is_finite()) {
             return Err(Error::Config {
                 name: "robot.home_m".into(),
                 message: format!("{home_m:?}: must be finite"),

@@ -242,10 +242,62 @@ fn send<T>(tx: &Sender<T>, item: T) -> bool {
     tx.push_wait(item) != Pushed::Closed
 }
 
+/// Runs what `config` describes: the simulated workcell (`source.kind = "sim"`) or a
+/// recording with the ONNX models (`"recording"`, feature `onnx`).
+pub fn run_configured(config: &Config, control: Arc<Control>) -> Result<Outcome> {
+    config.validate()?;
+    match config.source.kind.as_str() {
+        #[cfg(feature = "onnx")]
+        "recording" => crate::models::run_recording(config, control),
+        "sim" => run_simulated(config, control),
+        other => Err(Error::Config {
+            name: "source.kind".into(),
+            message: format!(
+                "'{other}' cannot run in this build (sim, or recording with --features onnx)"
+            ),
+        }),
+    }
+}
+
+/// The number of frames the configured source will deliver, when known in advance (for a
+/// progress bar).
+pub fn expected_frames(config: &Config) -> Result<Option<u64>> {
+    match config.source.kind.as_str() {
+        "sim" => {
+            let scenario = Scenario::load(&config.source.scenario)?;
+            let mut cell = Workcell::new(scenario, config.source.seed, hrc_owas::Layout::Coco17)?;
+            if let Some(s) = config.source.seconds {
+                cell = cell.with_duration(s);
+            }
+            Ok(Some(cell.frame_count()))
+        }
+        "recording" => match &config.source.path {
+            Some(dir) => {
+                let mut r = crate::recording::RecordingSource::open(dir)?;
+                if let Some(s) = config.source.seconds {
+                    r = r.with_duration(s);
+                }
+                Ok(Some(r.len() as u64))
+            }
+            None => Ok(None),
+        },
+        _ => Ok(None),
+    }
+}
+
 /// Runs the simulated workcell described by `config` (scenario, seed, seconds) with the
 /// simulated perception and robot.
 pub fn run_simulated(config: &Config, control: Arc<Control>) -> Result<Outcome> {
     config.validate()?;
+    if config.source.kind != "sim" {
+        return Err(Error::Config {
+            name: "source.kind".into(),
+            message: format!(
+                "'{}': run_simulated runs the simulated workcell ('sim')",
+                config.source.kind
+            ),
+        });
+    }
     let scenario = Scenario::load(&config.source.scenario)?;
     let layout = match config.source.layout.as_str() {
         "mediapipe33" => hrc_owas::Layout::MediaPipe33,
@@ -261,10 +313,7 @@ pub fn run_simulated(config: &Config, control: Arc<Control>) -> Result<Outcome> 
         .robot
         .container_m
         .unwrap_or(scenario.robot.container_m);
-    let mut limits = config.robot.limits;
-    if config.robot.limits == crate::robot::SimRobotLimits::default() {
-        limits.payload_kg = scenario.robot.payload_kg;
-    }
+    let limits = config.robot.limits;
     let robot = SimRobot::new(home, limits)?;
     let parcels = cell.parcels();
     let timeline = cell.timeline_s();
@@ -357,9 +406,11 @@ fn joints(obs: &Observation) -> Vec<[f64; 3]> {
         .unwrap_or_default()
 }
 
-/// Writes events as JSON lines.
+/// Writes events as JSON lines from a thread of its own, so a slow disk never holds up the
+/// decision stage (the channel is unbounded: a stall costs memory, not latency).
 struct Events {
-    out: BufWriter<File>,
+    tx: Option<std::sync::mpsc::Sender<serde_json::Value>>,
+    writer: Option<thread::JoinHandle<Result<()>>>,
     path: PathBuf,
 }
 
@@ -367,24 +418,53 @@ impl Events {
     fn create(dir: &Path) -> Result<Self> {
         let path = dir.join("events.jsonl");
         let f = File::create(&path).map_err(|e| Error::io(&path, e))?;
+        let (tx, rx) = std::sync::mpsc::channel::<serde_json::Value>();
+        let p = path.clone();
+        let writer = thread::Builder::new()
+            .name("hrc-events".into())
+            .spawn(move || -> Result<()> {
+                let mut out = BufWriter::new(f);
+                for v in rx {
+                    serde_json::to_writer(&mut out, &v).map_err(|e| Error::Json {
+                        what: p.display().to_string(),
+                        source: e,
+                    })?;
+                    out.write_all(b"\n").map_err(|e| Error::io(&p, e))?;
+                }
+                out.flush().map_err(|e| Error::io(&p, e))
+            })
+            .map_err(|e| Error::io("thread events", e))?;
         Ok(Self {
-            out: BufWriter::new(f),
+            tx: Some(tx),
+            writer: Some(writer),
             path,
         })
     }
 
-    fn write(&mut self, v: &serde_json::Value) -> Result<()> {
-        serde_json::to_writer(&mut self.out, v).map_err(|e| Error::Json {
-            what: self.path.display().to_string(),
-            source: e,
-        })?;
-        self.out
-            .write_all(b"\n")
-            .map_err(|e| Error::io(&self.path, e))
+    fn write(&mut self, v: serde_json::Value) -> Result<()> {
+        let sent = self.tx.as_ref().is_some_and(|tx| tx.send(v).is_ok());
+        if sent {
+            Ok(())
+        } else {
+            // The writer stopped: its error says why.
+            self.finish()
+        }
     }
 
-    fn flush(&mut self) -> Result<()> {
-        self.out.flush().map_err(|e| Error::io(&self.path, e))
+    /// Closes the channel and waits for the writer.
+    fn finish(&mut self) -> Result<()> {
+        self.tx = None;
+        match self.writer.take().map(thread::JoinHandle::join) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(Error::Stage {
+                stage: "events",
+                message: format!("the writer of {} panicked", self.path.display()),
+            }),
+            None => Err(Error::Stage {
+                stage: "events",
+                message: format!("{} is already closed", self.path.display()),
+            }),
+        }
     }
 }
 
@@ -624,7 +704,11 @@ where
             dec_setup.container_m,
             robot,
         )?;
-        let mut metrics = Metrics::new(dec_setup.parcels.clone(), dec_setup.timeline_s);
+        let mut metrics = Metrics::new(
+            dec_setup.parcels.clone(),
+            dec_setup.timeline_s,
+            dec_setup.config.volumetric.factor_cm3_per_kg,
+        );
         let mut stats = DecisionStats::default();
         let tick_dt = 1.0 / cfg.decision.tick_hz;
         let stale_after = cfg.decision.stale_after_s;
@@ -648,20 +732,20 @@ where
                     stage.stop(now_s)?;
                     stats.stops += 1;
                     stats.stale_stops += 1;
-                    events.write(&json!({"type": "stale", "t_s": now_s, "since_s": last}))?;
+                    events.write(json!({"type": "stale", "t_s": now_s, "since_s": last}))?;
                 }
                 return Ok(());
             }
             let r = stage.tick(now_s)?;
             if r.status_changed {
-                events.write(&json!({"type": "bt", "t_s": now_s, "status": format!("{:?}", r.status), "tick": "fixed"}))?;
+                events.write(json!({"type": "bt", "t_s": now_s, "status": format!("{:?}", r.status), "tick": "fixed"}))?;
             }
             if let Some(cmd) = &r.command {
                 if *cmd == RobotCommand::Stop {
                     stats.stops += 1;
                 }
                 events.write(
-                    &json!({"type": "robot", "t_s": now_s, "command": cmd, "tick": "fixed"}),
+                    json!({"type": "robot", "t_s": now_s, "command": cmd, "tick": "fixed"}),
                 )?;
             }
             Ok(())
@@ -736,12 +820,12 @@ where
             }
             if stale {
                 stale = false;
-                events.write(&json!({"type": "resumed", "t_s": t}))?;
+                events.write(json!({"type": "resumed", "t_s": t}))?;
             }
             last_assessed = Some((t, Instant::now()));
             let latency_ns = owas.done_ns.saturating_sub(p.capture_ns);
             let a = &owas.owas.assessment;
-            events.write(&json!({
+            events.write(json!({
                 "type": "owas",
                 "t_s": t,
                 "frame": p.index,
@@ -764,20 +848,20 @@ where
                         json!({"type": "risk", "t_s": t, "event": "ended", "start_s": e.start_s, "end_s": e.end_s, "peak": e.peak.code()})
                     }
                 };
-                events.write(&v)?;
+                events.write(v)?;
             }
             if owas.g.grasp.intention_started {
-                events.write(&json!({"type": "grasp_intention", "t_s": t, "distance_m": owas.g.grasp.distance_m}))?;
+                events.write(json!({"type": "grasp_intention", "t_s": t, "distance_m": owas.g.grasp.distance_m}))?;
             }
             for m in &owas.g.vol.measured {
                 let err = metrics.volumetric(m);
                 events.write(
-                    &json!({"type": "volumetric", "t_s": t, "parcel": m, "error_pct": err}),
+                    json!({"type": "volumetric", "t_s": t, "parcel": m, "error_pct": err}),
                 )?;
             }
             for f in &owas.g.vol.failed {
                 metrics.volumetric_failed();
-                events.write(&json!({"type": "volumetric_failed", "t_s": t, "error": f}))?;
+                events.write(json!({"type": "volumetric_failed", "t_s": t, "error": f}))?;
             }
             metrics.frame(
                 t,
@@ -809,7 +893,7 @@ where
                 );
             let r = stage.assess(input)?;
             if r.status_changed {
-                events.write(&json!({"type": "bt", "t_s": t, "status": format!("{:?}", r.status), "tick": "assessment"}))?;
+                events.write(json!({"type": "bt", "t_s": t, "status": format!("{:?}", r.status), "tick": "assessment"}))?;
             }
             let sent_ns = dec_clock.now_ns();
             dec_control.assessed.fetch_add(1, Ordering::Relaxed);
@@ -817,7 +901,7 @@ where
                 if *cmd == RobotCommand::Stop {
                     stats.stops += 1;
                 }
-                events.write(&json!({"type": "robot", "t_s": t, "command": cmd, "tick": "assessment", "status": format!("{:?}", r.status)}))?;
+                events.write(json!({"type": "robot", "t_s": t, "command": cmd, "tick": "assessment", "status": format!("{:?}", r.status)}))?;
             }
             if risky_rising {
                 stats.risky_situations += 1;
@@ -827,7 +911,7 @@ where
                         let response_ns = sent_ns.saturating_sub(owas.done_ns);
                         let e2e_ns = sent_ns.saturating_sub(p.capture_ns);
                         metrics.response(t, response_ns, e2e_ns);
-                        events.write(&json!({"type": "response", "t_s": t, "response_ms": response_ns as f64 / 1e6, "capture_to_command_ms": e2e_ns as f64 / 1e6, "command": r.command}))?;
+                        events.write(json!({"type": "response", "t_s": t, "response_ms": response_ns as f64 / 1e6, "capture_to_command_ms": e2e_ns as f64 / 1e6, "command": r.command}))?;
                     }
                     _ => {
                         let why = if running_before {
@@ -844,7 +928,7 @@ where
                             "safety distance or tree"
                         };
                         events.write(
-                            &json!({"type": "risk_left_to_human", "t_s": t, "reason": why}),
+                            json!({"type": "risk_left_to_human", "t_s": t, "reason": why}),
                         )?;
                     }
                 }
@@ -856,8 +940,8 @@ where
         stats.commands = stage.commands();
         let end_s = last_assessed.map_or(0.0, |l| l.0);
         stage.stop(end_s)?;
-        events.write(&json!({"type": "end", "t_s": end_s}))?;
-        events.flush()?;
+        events.write(json!({"type": "end", "t_s": end_s}))?;
+        events.finish()?;
         Ok((metrics, stats))
     })?;
 
@@ -874,7 +958,11 @@ where
     let wall_s = wall0.elapsed().as_secs_f64();
     let (mut metrics, stats) = decided.unwrap_or_else(|| {
         (
-            Metrics::new(setup.parcels.clone(), setup.timeline_s),
+            Metrics::new(
+                setup.parcels.clone(),
+                setup.timeline_s,
+                setup.config.volumetric.factor_cm3_per_kg,
+            ),
             DecisionStats::default(),
         )
     });

@@ -122,7 +122,8 @@ impl Default for OperatorSpec {
     }
 }
 
-/// The robot: a UR16e on a mobile base.
+/// Where the robot works (its limits, payload included, are in the configuration's
+/// `[robot.limits]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RobotSpec {
@@ -130,8 +131,6 @@ pub struct RobotSpec {
     pub home_m: [f64; 3],
     /// Where the robot puts parcels, metres.
     pub container_m: [f64; 3],
-    /// The payload limit, kg (UR16e: 16).
-    pub payload_kg: f64,
 }
 
 impl Default for RobotSpec {
@@ -139,7 +138,6 @@ impl Default for RobotSpec {
         Self {
             home_m: [1.6, 1.2, 1.0],
             container_m: [2.0, 0.0, 0.8],
-            payload_kg: 16.0,
         }
     }
 }
@@ -196,7 +194,8 @@ pub enum TaskSpec {
         /// Trunk twist at the bottom of the lift (a parcel picked beside the feet), degrees.
         #[serde(default)]
         lift_twist_deg: f64,
-        /// How long the operator stays bent before grasping, seconds.
+        /// How long the operator stays bent with the hands on the parcel, seconds (the grasp
+        /// happens when the hands arrive, at the start of the hold).
         #[serde(default = "default_hold")]
         hold_s: f64,
     },
@@ -350,8 +349,10 @@ impl Scenario {
         unit("operator.mask_edge_flip", o.mask_edge_flip)?;
         finite("robot.home_m", &self.robot.home_m)?;
         finite("robot.container_m", &self.robot.container_m)?;
-        positive("robot.payload_kg", self.robot.payload_kg)?;
-        for p in &self.parcels {
+        for (i, p) in self.parcels.iter().enumerate() {
+            if self.parcels.iter().take(i).any(|q| q.name == p.name) {
+                return Err(format!("two parcel types are named '{}'", p.name));
+            }
             for s in p.size_m {
                 positive(&format!("parcel {} size_m", p.name), s)?;
             }

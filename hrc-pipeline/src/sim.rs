@@ -82,7 +82,8 @@ pub struct Trial {
     pub start_s: f64,
     /// When the hands close on the parcel (grasp trials), seconds.
     pub grasp_s: Option<f64>,
-    /// When the trial ends (the parcel is released or the operator has withdrawn), seconds.
+    /// When the trial ends (the operator has straightened after releasing the parcel, or has
+    /// stepped back from a reach), seconds.
     pub end_s: f64,
 }
 
@@ -258,6 +259,22 @@ fn bend_pose(
         wrists(&q).z
     });
     p.trunk_flexion_rad = flex;
+    // Too high for this style's legs even at the smallest flexion: straighten the legs.
+    if wrists(&p).z < wrist_z_m - 0.005 {
+        p.trunk_flexion_rad = range.0;
+        let legs = |q: &mut BodyPose, k: f64| {
+            q.left_hip_flexion_rad = hip * k;
+            q.right_hip_flexion_rad = hip * k;
+            q.left_knee_flexion_rad = knee * k;
+            q.right_knee_flexion_rad = knee * k;
+        };
+        let k = solve(0.0, 1.0, wrist_z_m, |k| {
+            let mut q = p;
+            legs(&mut q, k);
+            wrists(&q).z
+        });
+        legs(&mut p, k);
+    }
     let w = wrists(&p);
     p.position_m = [over_m[0] - w.x, over_m[1] - w.y];
     p
@@ -299,6 +316,9 @@ fn lerp_pose(a: &BodyPose, b: &BodyPose, u: f64) -> BodyPose {
     p.right_knee_flexion_rad = l(a.right_knee_flexion_rad, b.right_knee_flexion_rad);
     p
 }
+
+/// Height of the wrists above a parcel's top when the hands hold it, metres.
+const GRIP_ABOVE_TOP_M: f64 = 0.05;
 
 /// Stride length of the walk, metres.
 const STRIDE_M: f64 = 0.75;
@@ -522,6 +542,17 @@ impl Workcell {
         self.instances.iter().map(|i| i.truth.clone()).collect()
     }
 
+    /// The number of frames the run delivers (blacked-out frames excluded).
+    pub fn frame_count(&self) -> u64 {
+        let mut n = 0;
+        let mut k = 0;
+        while let Some((next, _)) = self.time_of(k) {
+            n += 1;
+            k = next + 1;
+        }
+        n
+    }
+
     /// Depth renderings made so far.
     pub fn renders(&self) -> u64 {
         self.renders
@@ -675,20 +706,18 @@ impl Workcell {
                         };
                         walk(self, &mut t, &mut pose, *place_m, carry_tag);
                         // Place.
-                        let mut place = if *place_height_m < 0.35 {
-                            let mut b = bend_pose(
-                                pose,
-                                *style,
-                                pose.heading_rad,
-                                0.0,
-                                [0.0, 0.0],
-                                place_height_m + top + 0.02,
-                            );
+                        // The wrists where they held the parcel (0.05 m above its top) with
+                        // the parcel on the surface; below where hanging arms reach, the
+                        // operator bends.
+                        let target = place_height_m + top + GRIP_ABOVE_TOP_M;
+                        let base = with_arms(pose, 0.0, 0.25);
+                        let hanging_z = wrists(&base).z;
+                        let mut place = if target < hanging_z {
+                            let mut b =
+                                bend_pose(pose, *style, pose.heading_rad, 0.0, [0.0, 0.0], target);
                             b.position_m = pose.position_m;
                             b
                         } else {
-                            let target = place_height_m + top * 0.5;
-                            let base = with_arms(pose, 0.0, 0.25);
                             let a =
                                 solve(0.0, 2.9, target, |a| wrists(&with_arms(base, a, 0.25)).z);
                             let mut p = with_arms(base, a, 0.25);

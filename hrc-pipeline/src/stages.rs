@@ -224,6 +224,9 @@ pub struct MeasuredParcel {
 pub struct VolumetricStage {
     config: VolumetricConfig,
     estimator: Estimator,
+    /// The estimator's settings (paper mode without a `Dmax` takes it from the floor per
+    /// measurement).
+    settings: hrc_volumetric::Config,
     known: Vec<(MeasuredParcel, f64)>,
     next_id: u64,
     /// The masks of the last frame and the parcel each showed (unchanged masks are not
@@ -259,6 +262,7 @@ impl VolumetricStage {
         Ok(Self {
             config: *config,
             estimator: Estimator::new(est)?,
+            settings: est,
             known: Vec::new(),
             next_id: 0,
             seen_masks: Vec::new(),
@@ -304,7 +308,7 @@ impl VolumetricStage {
                     seen.push((Arc::clone(mask), *id));
                     continue;
                 }
-                let Some((position, pixels)) =
+                let Some((position, pixels, centroid)) =
                     mask_top_world(mask, depth, intrinsics, world_from_camera)
                 else {
                     seen.push((Arc::clone(mask), None));
@@ -327,7 +331,24 @@ impl VolumetricStage {
                     depth.depth_scale_m,
                 )?;
                 let m = Mask::new(&mask.data, mask.width, mask.height)?;
-                match self.estimator.estimate(&image, Region::Mask(m), intrinsics) {
+                let result = match (self.settings.mode, self.settings.dmax_m) {
+                    // The paper's Dmax: the floor's depth behind the parcel, from the camera
+                    // pose (the floor is z = 0).
+                    (hrc_volumetric::Mode::Paper, None) => {
+                        match floor_depth_m(intrinsics, world_from_camera, centroid) {
+                            Some(d) => Estimator::new(hrc_volumetric::Config {
+                                dmax_m: Some(d),
+                                ..self.settings
+                            })
+                            .and_then(|mut e| e.estimate(&image, Region::Mask(m), intrinsics)),
+                            None => Err(hrc_volumetric::VolumetricError::Scene(
+                                "the floor is not in view behind the parcel (no Dmax)".into(),
+                            )),
+                        }
+                    }
+                    _ => self.estimator.estimate(&image, Region::Mask(m), intrinsics),
+                };
+                match result {
                     Ok(estimate) => {
                         let p = MeasuredParcel {
                             id: self.next_id,
@@ -364,13 +385,14 @@ fn dist_xy(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
-/// The world position of a mask's centroid pixel at its depth.
+/// The world position of a parcel's top-face centre from its mask, the mask's pixel count
+/// and its centroid pixel.
 fn mask_top_world(
     mask: &InstanceMask,
     depth: &DepthFrame,
     intr: &Intrinsics,
     world_from_camera: &Isometry3<f64>,
-) -> Option<([f64; 3], u64)> {
+) -> Option<([f64; 3], u64, [f64; 2])> {
     let (mut sx, mut sy, mut n) = (0.0f64, 0.0f64, 0u64);
     let w = mask.width as usize;
     for (i, &v) in mask.data.iter().enumerate() {
@@ -384,32 +406,68 @@ fn mask_top_world(
         return None;
     }
     let (cx, cy) = (sx / n as f64, sy / n as f64);
-    // The median depth of a 5x5 window at the centroid (holes skipped).
-    let mut d: Vec<f64> = Vec::with_capacity(25);
-    for dy in -2i64..=2 {
-        for dx in -2i64..=2 {
-            let (x, y) = (cx.round() as i64 + dx, cy.round() as i64 + dy);
-            if x < 0 || y < 0 || x >= i64::from(depth.width) || y >= i64::from(depth.height) {
-                continue;
-            }
-            let z = depth
-                .depth_z16
-                .get(y as usize * depth.width as usize + x as usize)
-                .copied()
-                .unwrap_or(0);
-            if z > 0 {
-                d.push(f64::from(z) * depth.depth_scale_m);
-            }
+    // The parcel's top face: deproject (a subsample of) the mask's pixels with depth, keep
+    // the points within TOP_BAND_M of the highest (its 98th percentile, against flying
+    // pixels) and take their centre. The mask's own centroid would lean towards the camera
+    // on a tall box seen at an angle (its side face is in the mask too).
+    let step = (n as usize / MAX_TOP_POINTS).max(1);
+    let mut points: Vec<[f64; 3]> = Vec::with_capacity(MAX_TOP_POINTS + 1);
+    for (k, (i, _)) in mask
+        .data
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| **v != 0)
+        .enumerate()
+    {
+        if k % step != 0 {
+            continue;
         }
+        let z = depth.depth_z16.get(i).copied().unwrap_or(0);
+        if z == 0 {
+            continue;
+        }
+        let (u, v) = ((i % w) as f32, (i / w) as f32);
+        let p = intr.deproject([u, v], (f64::from(z) * depth.depth_scale_m) as f32);
+        let pw = world_from_camera * Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+        points.push(pw.coords.into());
     }
-    if d.is_empty() {
+    if points.is_empty() {
         return None;
     }
-    d.sort_by(f64::total_cmp);
-    let z = d.get(d.len() / 2).copied()?;
-    let p = intr.deproject([cx as f32, cy as f32], z as f32);
-    let pw = world_from_camera * Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
-    Some((pw.coords.into(), n))
+    let mut zs: Vec<f64> = points.iter().map(|p| p[2]).collect();
+    zs.sort_by(f64::total_cmp);
+    let top = zs.get((zs.len() - 1) * 98 / 100).copied()?;
+    let (mut acc, mut m) = ([0.0f64; 3], 0usize);
+    for p in points.iter().filter(|p| p[2] >= top - TOP_BAND_M) {
+        for (a, v) in acc.iter_mut().zip(p) {
+            *a += v;
+        }
+        m += 1;
+    }
+    if m == 0 {
+        return None;
+    }
+    Some((acc.map(|a| a / m as f64), n, [cx, cy]))
+}
+
+/// At most about this many mask points place a parcel.
+const MAX_TOP_POINTS: usize = 4096;
+/// Points this far below the highest belong to the top face, metres.
+const TOP_BAND_M: f64 = 0.03;
+
+/// The depth (camera z) of the floor (world z = 0) seen at `pixel`, if the ray hits it.
+fn floor_depth_m(
+    intr: &Intrinsics,
+    world_from_camera: &Isometry3<f64>,
+    pixel: [f64; 2],
+) -> Option<f64> {
+    let ray = intr.ray([pixel[0] as f32, pixel[1] as f32]);
+    let dir = world_from_camera.transform_vector(&nalgebra::Vector3::from(ray));
+    let origin = world_from_camera.translation.vector;
+    // The ray's camera-frame z is 1, so the parameter is the depth.
+    (dir.z < -1e-9)
+        .then(|| -origin.z / dir.z)
+        .filter(|d| d.is_finite() && *d > 0.0)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -475,7 +533,7 @@ impl GraspStage {
         // A jump of the tracked parcel is another parcel.
         if self
             .last_parcel_m
-            .is_some_and(|p| dist(p, parcel.position_m) > 0.5)
+            .is_some_and(|p| dist(p, parcel.position_m) > c.jump_m)
         {
             self.reset();
         }
@@ -483,7 +541,7 @@ impl GraspStage {
         if !(self.holding || self.intention) || self.target.is_none() {
             self.target = known
                 .iter()
-                .filter(|k| dist_xy(k.position_m, parcel.position_m) <= 0.25)
+                .filter(|k| dist_xy(k.position_m, parcel.position_m) <= c.target_radius_m)
                 .min_by(|a, b| {
                     dist_xy(a.position_m, parcel.position_m)
                         .total_cmp(&dist_xy(b.position_m, parcel.position_m))

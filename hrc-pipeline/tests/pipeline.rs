@@ -224,7 +224,7 @@ fn setup_for(cell: &Workcell, c: Config) -> (RunSetup, SimRobot) {
             timeline_s: cell.timeline_s(),
             home_m: sc.robot.home_m,
             container_m: sc.robot.container_m,
-            weight_limit_kg: sc.robot.payload_kg,
+            weight_limit_kg: 16.0,
         },
         SimRobot::new(sc.robot.home_m, Default::default()).unwrap(),
     )

@@ -10,7 +10,7 @@ use std::time::Duration;
 use clap::{Parser, Subcommand};
 
 use hrc_pipeline::config::{Config, RunMode};
-use hrc_pipeline::runtime::{Control, Outcome, run_simulated};
+use hrc_pipeline::runtime::{Control, Outcome, expected_frames, run_configured};
 
 #[derive(Parser)]
 #[command(
@@ -159,21 +159,15 @@ fn execute(config: &Config) -> Result<Outcome, hrc_pipeline::Error> {
     // Ctrl-C: stop the source; the stages drain and the report is written.
     let _ = ctrlc::set_handler(move || c.stop.store(true, Ordering::SeqCst));
     let done = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    config.validate()?;
     let bar = if config.run.progress {
-        let scenario = hrc_pipeline::scenario::Scenario::load(&config.source.scenario)?;
-        let cell = hrc_pipeline::sim::Workcell::new(
-            scenario.clone(),
-            config.source.seed,
-            hrc_pipeline::owas::Layout::Coco17,
-        )?;
-        let seconds = config.source.seconds.unwrap_or(cell.timeline_s());
-        let total = (seconds * scenario.camera_hz).ceil() as u64;
+        let total = expected_frames(config)?.unwrap_or(0);
         let (c, d) = (Arc::clone(&control), Arc::clone(&done));
         Some(std::thread::spawn(move || progress(&c, total, &d)))
     } else {
         None
     };
-    let outcome = run_simulated(config, control);
+    let outcome = run_configured(config, control);
     done.store(true, Ordering::SeqCst);
     if let Some(b) = bar {
         let _ = b.join();
