@@ -563,6 +563,18 @@ impl Workcell {
         self.segments.push(seg);
     }
 
+    /// Appends a phase from `from` to `to` lasting `dt_s`, labelled as `tag`, and advances `t`.
+    fn phase(&mut self, t: &mut f64, from: BodyPose, to: BodyPose, dt_s: f64, tag: Segment) {
+        self.push(Segment {
+            from,
+            to,
+            start_s: *t,
+            end_s: *t + dt_s,
+            ..tag
+        });
+        *t += dt_s;
+    }
+
     fn build_timeline(&mut self, dims: BodyDimensions) -> Result<()> {
         let sc = self.scenario.clone();
         let speed = sc.operator.walk_speed_mps;
@@ -656,47 +668,44 @@ impl Workcell {
                         };
                         walk(self, &mut t, &mut pose, bottom.position_m, tag);
                         // Bend down.
-                        self.push(Segment {
-                            action: Some(Action::Lifting),
-                            ..Segment {
-                                from: pose,
-                                to: bottom,
-                                start_s: t,
-                                end_s: t + 1.1,
+                        self.phase(
+                            &mut t,
+                            pose,
+                            bottom,
+                            1.1,
+                            Segment {
+                                action: Some(Action::Lifting),
                                 ..tag
-                            }
-                        });
-                        t += 1.1;
+                            },
+                        );
                         // Grasp and hold.
                         let grasp_s = t;
-                        self.push(Segment {
-                            action: Some(Action::Lifting),
-                            holding: Some(id),
-                            ..Segment {
-                                from: bottom,
-                                to: bottom,
-                                start_s: t,
-                                end_s: t + hold_s,
+                        self.phase(
+                            &mut t,
+                            bottom,
+                            bottom,
+                            *hold_s,
+                            Segment {
+                                action: Some(Action::Lifting),
+                                holding: Some(id),
                                 ..tag
-                            }
-                        });
-                        t += hold_s;
+                            },
+                        );
                         // Rise with it.
                         let mut up = carrying(neutral(dims));
                         up.position_m = bottom.position_m;
                         up.heading_rad = bottom.heading_rad;
-                        self.push(Segment {
-                            action: Some(Action::Lifting),
-                            holding: Some(id),
-                            ..Segment {
-                                from: bottom,
-                                to: up,
-                                start_s: t,
-                                end_s: t + 1.0,
+                        self.phase(
+                            &mut t,
+                            bottom,
+                            up,
+                            1.0,
+                            Segment {
+                                action: Some(Action::Lifting),
+                                holding: Some(id),
                                 ..tag
-                            }
-                        });
-                        t += 1.0;
+                            },
+                        );
                         pose = up;
                         // Carry.
                         let carry_tag = Segment {
@@ -726,41 +735,32 @@ impl Workcell {
                         };
                         place.trunk_twist_rad = twist_deg.to_radians();
                         let place_s = 1.2;
-                        self.push(Segment {
-                            action: Some(Action::Repositioning),
-                            holding: Some(id),
-                            ..Segment {
-                                from: pose,
-                                to: place,
-                                start_s: t,
-                                end_s: t + place_s,
+                        self.phase(
+                            &mut t,
+                            pose,
+                            place,
+                            place_s,
+                            Segment {
+                                action: Some(Action::Repositioning),
+                                holding: Some(id),
                                 ..tag
-                            }
-                        });
-                        t += place_s;
+                            },
+                        );
                         let release_s = t;
-                        self.push(Segment {
-                            action: Some(Action::Repositioning),
-                            ..Segment {
-                                from: place,
-                                to: place,
-                                start_s: t,
-                                end_s: t + 0.3,
+                        self.phase(
+                            &mut t,
+                            place,
+                            place,
+                            0.3,
+                            Segment {
+                                action: Some(Action::Repositioning),
                                 ..tag
-                            }
-                        });
-                        t += 0.3;
+                            },
+                        );
                         let mut back = neutral(dims);
                         back.position_m = place.position_m;
                         back.heading_rad = place.heading_rad;
-                        self.push(Segment {
-                            from: place,
-                            to: back,
-                            start_s: t,
-                            end_s: t + 0.8,
-                            ..tag
-                        });
-                        t += 0.8;
+                        self.phase(&mut t, place, back, 0.8, tag);
                         pose = back;
                         // Attach the parcel between grasp and release.
                         let hands = hands_frame(&bottom);
@@ -797,33 +797,12 @@ impl Workcell {
                             ..plain(pose, pose, t, 0.0)
                         };
                         walk(self, &mut t, &mut pose, bottom.position_m, tag);
-                        self.push(Segment {
-                            from: pose,
-                            to: bottom,
-                            start_s: t,
-                            end_s: t + 1.1,
-                            ..tag
-                        });
-                        t += 1.1;
-                        self.push(Segment {
-                            from: bottom,
-                            to: bottom,
-                            start_s: t,
-                            end_s: t + 0.5,
-                            ..tag
-                        });
-                        t += 0.5;
+                        self.phase(&mut t, pose, bottom, 1.1, tag);
+                        self.phase(&mut t, bottom, bottom, 0.5, tag);
                         let mut back = neutral(dims);
                         back.position_m = bottom.position_m;
                         back.heading_rad = bottom.heading_rad;
-                        self.push(Segment {
-                            from: bottom,
-                            to: back,
-                            start_s: t,
-                            end_s: t + 1.0,
-                            ..tag
-                        });
-                        t += 1.0;
+                        self.phase(&mut t, bottom, back, 1.0, tag);
                         pose = back;
                         // Step back and leave it.
                         let away = [
@@ -832,15 +811,16 @@ impl Workcell {
                         ];
                         let mut leave = back;
                         leave.position_m = away;
-                        self.push(Segment {
-                            from: back,
-                            to: leave,
-                            start_s: t,
-                            end_s: t + 0.8,
-                            walking: true,
-                            ..tag
-                        });
-                        t += 0.8;
+                        self.phase(
+                            &mut t,
+                            back,
+                            leave,
+                            0.8,
+                            Segment {
+                                walking: true,
+                                ..tag
+                            },
+                        );
                         pose = leave;
                         if let Some(inst) = self.instances.get_mut(id) {
                             inst.truth.remove_s = t;

@@ -172,6 +172,22 @@ fn write_plot(dir: &Path, kind: Kind, data: &PlotData) -> Result<PlotFile> {
     })
 }
 
+/// The legend box every plot draws, upper right.
+fn draw_legend<'a, DB, CT>(chart: &mut ChartContext<'a, DB, CT>) -> DrawResult<DB>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FONT, 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
 type DrawResult<DB> =
     std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
@@ -263,14 +279,7 @@ fn draw_distribution<DB: DrawingBackend>(
             .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], TRUTH.filled()));
         chart.draw_series(labels(truth, truth_offset))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FONT, 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
-    Ok(())
+    draw_legend(&mut chart)
 }
 
 fn draw_trend<DB: DrawingBackend>(
@@ -339,14 +348,7 @@ fn draw_trend<DB: DrawingBackend>(
         };
         no_data(&chart, &x_range, &(0.5..4.5), message)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FONT, 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
-    Ok(())
+    draw_legend(&mut chart)
 }
 
 fn draw_latency<DB: DrawingBackend>(
@@ -395,14 +397,7 @@ fn draw_latency<DB: DrawingBackend>(
         }
         None => no_data(&chart, &x_range, &y_range, "no latency samples")?,
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FONT, 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
-    Ok(())
+    draw_legend(&mut chart)
 }
 
 fn draw_response<DB: DrawingBackend>(
@@ -675,30 +670,8 @@ impl Stats {
 #[allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 mod tests {
     use super::*;
-    use std::sync::atomic::{AtomicUsize, Ordering};
 
-    /// A fresh directory under the system temp dir, removed when dropped (also when a test
-    /// fails).
-    struct TempDir(PathBuf);
-
-    impl TempDir {
-        fn new(tag: &str) -> Self {
-            static COUNTER: AtomicUsize = AtomicUsize::new(0);
-            let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-            let dir = std::env::temp_dir().join(format!(
-                "hrc-pipeline-plots-{tag}-{}-{n}",
-                std::process::id()
-            ));
-            let _ = std::fs::remove_dir_all(&dir);
-            Self(dir)
-        }
-    }
-
-    impl Drop for TempDir {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
+    use crate::report::test_dir::TempDir;
 
     fn sample_data() -> PlotData {
         let owas = (0..200)
