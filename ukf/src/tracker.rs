@@ -714,47 +714,7 @@ impl Tracker {
     ) -> Result<()> {
         check_poses(z)?;
         check_finite("angular rate", rates_radps.iter().flatten())?;
-        match &mut self.filters {
-            Filters::PaperJoint(f) => {
-                let mut zv = SVector::<f64, 21>::zeros();
-                for (block, pose) in zv.as_mut_slice().chunks_exact_mut(7).zip(z) {
-                    write_pose(block, pose);
-                }
-                let before = f.estimate();
-                let result = f.predict(dt_s, rates_radps).and_then(|()| f.update(&zv));
-                if result.is_err() {
-                    f.set_state(before.x, before.p)?;
-                }
-                result
-            }
-            Filters::PaperPerBody(filters) => {
-                let before = filters.each_ref().map(|f| f.estimate());
-                let mut result = Ok(());
-                for ((f, w), pose) in filters.iter_mut().zip(rates_radps).zip(z) {
-                    result = f
-                        .predict(dt_s, w)
-                        .and_then(|()| f.update(&pose_vector(pose)));
-                    if result.is_err() {
-                        break;
-                    }
-                }
-                restore_on_error(filters.iter_mut(), &before, result)
-            }
-            Filters::Quaternion(filters, params) => {
-                let q = params.process_noise(dt_s);
-                let before = filters.each_ref().map(|f| f.estimate());
-                let mut result = Ok(());
-                for (f, pose) in filters.iter_mut().zip(z) {
-                    result = f
-                        .predict_with(dt_s, &(), Some(&q))
-                        .and_then(|()| f.update(&pose_vector(pose)));
-                    if result.is_err() {
-                        break;
-                    }
-                }
-                restore_on_error(filters.iter_mut(), &before, result)
-            }
-        }
+        self.step_bodies(dt_s, rates_radps, &z.map(Some))
     }
 
     /// One frame in which some bodies were not measured (occluded, out of view, a missed
@@ -770,9 +730,6 @@ impl Tracker {
         rates_radps: &[[f64; 3]; BODIES],
         z: &[Option<BodyPose>; BODIES],
     ) -> Result<()> {
-        if let [Some(a), Some(b), Some(c)] = z {
-            return self.step(dt_s, rates_radps, &[*a, *b, *c]);
-        }
         check_finite(
             "body pose",
             z.iter()
@@ -780,10 +737,29 @@ impl Tracker {
                 .flat_map(|p| p.position_m.iter().chain(&p.orientation)),
         )?;
         check_finite("angular rate", rates_radps.iter().flatten())?;
+        self.step_bodies(dt_s, rates_radps, z)
+    }
+
+    /// Predicts every body, updates the measured ones (the joint filter only with all three).
+    fn step_bodies(
+        &mut self,
+        dt_s: f64,
+        rates_radps: &[[f64; 3]; BODIES],
+        z: &[Option<BodyPose>; BODIES],
+    ) -> Result<()> {
         match &mut self.filters {
             Filters::PaperJoint(f) => {
                 let before = f.estimate();
-                let result = f.predict(dt_s, rates_radps);
+                let result = match z {
+                    [Some(a), Some(b), Some(c)] => {
+                        let mut zv = SVector::<f64, 21>::zeros();
+                        for (block, pose) in zv.as_mut_slice().chunks_exact_mut(7).zip([a, b, c]) {
+                            write_pose(block, pose);
+                        }
+                        f.predict(dt_s, rates_radps).and_then(|()| f.update(&zv))
+                    }
+                    _ => f.predict(dt_s, rates_radps),
+                };
                 if result.is_err() {
                     f.set_state(before.x, before.p)?;
                 }
