@@ -756,7 +756,14 @@ where
                 match owas_rx.recv_deadline(Some(next_wall_tick)) {
                     Ok(m) => m,
                     Err(RecvError::Timeout) => {
-                        next_wall_tick += Duration::from_secs_f64(tick_dt);
+                        // The next grid point; after a stall, one period from now (no
+                        // burst of catch-up ticks).
+                        let period = Duration::from_secs_f64(tick_dt);
+                        next_wall_tick += period;
+                        let now = Instant::now();
+                        if next_wall_tick < now {
+                            next_wall_tick = now + period;
+                        }
                         if let Some((t, at)) = last_assessed {
                             let now_s = t + at.elapsed().as_secs_f64();
                             if let Err(e) = on_tick(

@@ -141,3 +141,34 @@ fn bad_input_is_a_clear_error() {
     assert!(!ok && stderr.contains("cannot be used with"), "{stderr}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// Ctrl-C (SIGINT) ends a real-time run; the stages drain and the report is written.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_writes_the_report() {
+    let out = dir("ctrlc");
+    let child = Command::new(env!("CARGO_BIN_EXE_hrc"))
+        .args(["demo", "--out", out.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Let it run a second and a half of the 373 s scenario.
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let output = child.wait_with_output().unwrap();
+    // The conventional status of a run ended by SIGINT: 128 + 2.
+    assert_eq!(output.status.code(), Some(130), "{output:?}");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.contains("interrupted"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["interrupted"], true);
+    let frames = summary["frames_assessed"].as_u64().unwrap();
+    assert!(frames > 10 && frames < 200, "{frames}");
+    assert!(out.join("report.html").is_file());
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -212,6 +212,9 @@ fn main() -> ExitCode {
             print_summary(&o);
             if o.summary.error.is_some() {
                 ExitCode::FAILURE
+            } else if o.summary.interrupted {
+                // Ended by Ctrl-C: the conventional 128 + SIGINT.
+                ExitCode::from(130)
             } else {
                 ExitCode::SUCCESS
             }
