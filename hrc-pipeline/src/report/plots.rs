@@ -310,7 +310,7 @@ fn draw_trend<DB: DrawingBackend>(
     chart
         .draw_series(
             raw.iter()
-                .map(|run| PathElement::new(run.clone(), light.stroke_width(1))),
+                .map(|run| PathElement::new(steps(run), light.stroke_width(1))),
         )?
         .label("per frame")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], light.stroke_width(1)));
@@ -328,7 +328,7 @@ fn draw_trend<DB: DrawingBackend>(
         .draw_series(
             smoothed
                 .iter()
-                .map(|run| PathElement::new(run.clone(), SMOOTHED.stroke_width(3))),
+                .map(|run| PathElement::new(steps(run), SMOOTHED.stroke_width(3))),
         )?
         .label("median of 4 samples")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], SMOOTHED.stroke_width(3)));
@@ -569,6 +569,22 @@ fn runs(samples: &[OwasSample], value: impl Fn(&OwasSample) -> Option<u8>) -> Ve
         runs.push(current);
     }
     runs
+}
+
+/// A categorical run as a step line: each value holds until the next sample. Only right
+/// angles, so a one-frame spike of a thick line cannot grow a long miter point.
+fn steps(run: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(run.len() * 2);
+    for (i, &(t, v)) in run.iter().enumerate() {
+        if i > 0
+            && let Some(&(_, prev)) = out.last()
+            && prev != v
+        {
+            out.push((t, prev));
+        }
+        out.push((t, v));
+    }
+    out
 }
 
 /// The points with both coordinates finite, clamped to +-[`LIMIT`].
@@ -892,6 +908,22 @@ mod tests {
         assert_eq!((s.mean, s.p99, s.max), (7.0, 7.0, 7.0));
         let s = Stats::of([f64::MAX, f64::MAX].into_iter()).unwrap();
         assert_eq!(s.mean, f64::MAX);
+    }
+
+    #[test]
+    fn categorical_runs_are_drawn_as_steps() {
+        assert_eq!(
+            steps(&[(0.0, 1.0), (1.0, 1.0), (2.0, 4.0), (3.0, 1.0)]),
+            vec![
+                (0.0, 1.0),
+                (1.0, 1.0),
+                (2.0, 1.0),
+                (2.0, 4.0),
+                (3.0, 4.0),
+                (3.0, 1.0)
+            ]
+        );
+        assert!(steps(&[]).is_empty());
     }
 
     #[test]
