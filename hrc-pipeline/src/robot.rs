@@ -55,6 +55,95 @@ pub trait Robot: Send {
     }
 }
 
+enum Request {
+    Command(RobotCommand, f64),
+    Update(f64),
+    Stop(f64),
+}
+
+/// A robot in a thread of its own: the pipeline's robot stage. Each call is a request on a
+/// bounded queue and waits for the reply, so the decision stage sees the same states in the
+/// same order as with the robot in its own thread (a simulated run stays deterministic),
+/// while a hardware driver does its I/O in the robot's thread.
+#[derive(Debug)]
+pub struct RobotThread {
+    name: String,
+    requests: Option<std::sync::mpsc::SyncSender<Request>>,
+    replies: std::sync::mpsc::Receiver<Result<Option<RobotState>>>,
+    handle: Option<std::thread::JoinHandle<()>>,
+}
+
+impl RobotThread {
+    /// Moves `robot` into a new thread named `hrc-robot`.
+    pub fn spawn<R: Robot + 'static>(mut robot: R) -> Result<Self> {
+        let name = robot.name();
+        let (requests, inbox) = std::sync::mpsc::sync_channel::<Request>(1);
+        let (outbox, replies) = std::sync::mpsc::sync_channel(1);
+        let handle = std::thread::Builder::new()
+            .name("hrc-robot".into())
+            .spawn(move || {
+                for request in inbox {
+                    let reply = match request {
+                        Request::Command(c, t) => robot.command(&c, t).map(|()| None),
+                        Request::Update(t) => robot.update(t).map(Some),
+                        Request::Stop(t) => robot.stop(t).map(|()| None),
+                    };
+                    if outbox.send(reply).is_err() {
+                        break;
+                    }
+                }
+            })
+            .map_err(|e| Error::io("thread robot", e))?;
+        Ok(Self {
+            name,
+            requests: Some(requests),
+            replies,
+            handle: Some(handle),
+        })
+    }
+
+    fn call(&mut self, request: Request) -> Result<Option<RobotState>> {
+        let gone = || Error::Robot("the robot thread has stopped".into());
+        self.requests
+            .as_ref()
+            .ok_or_else(gone)?
+            .send(request)
+            .map_err(|_| gone())?;
+        self.replies.recv().map_err(|_| gone())?
+    }
+}
+
+impl Robot for RobotThread {
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    fn command(&mut self, command: &RobotCommand, now_s: f64) -> Result<()> {
+        self.call(Request::Command(command.clone(), now_s))
+            .map(|_| ())
+    }
+
+    fn update(&mut self, now_s: f64) -> Result<RobotState> {
+        self.call(Request::Update(now_s))?.ok_or_else(|| {
+            Error::Robot("the robot thread answered an update without a state".into())
+        })
+    }
+
+    fn stop(&mut self, now_s: f64) -> Result<()> {
+        self.call(Request::Stop(now_s)).map(|_| ())
+    }
+}
+
+impl Drop for RobotThread {
+    fn drop(&mut self) {
+        // Closing the request queue ends the thread.
+        self.requests = None;
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
 /// Limits of the simulated UR16e on its base.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -419,6 +508,30 @@ mod tests {
         let s = r.update(1.34).unwrap();
         assert_eq!(s.feedback.as_deref(), Some("MoveToParcel:done"));
         assert_eq!(s.tool_m, [0.5, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn the_robot_thread_answers_as_the_robot_does() {
+        let limits = SimRobotLimits::default();
+        let mut direct = SimRobot::new([0.0, 0.0, 1.0], limits).unwrap();
+        let mut threaded =
+            RobotThread::spawn(SimRobot::new([0.0, 0.0, 1.0], limits).unwrap()).unwrap();
+        assert_eq!(threaded.name(), "simulated UR16e");
+        let cmd = RobotCommand::Step {
+            name: "MoveToParcel".into(),
+            target_m: Some([0.5, 0.3, 0.8]),
+            parcel_weight_kg: None,
+        };
+        direct.command(&cmd, 0.0).unwrap();
+        threaded.command(&cmd, 0.0).unwrap();
+        for k in 1..100 {
+            let t = k as f64 * 0.02;
+            assert_eq!(direct.update(t).unwrap(), threaded.update(t).unwrap());
+        }
+        direct.stop(2.0).unwrap();
+        threaded.stop(2.0).unwrap();
+        assert_eq!(direct.update(2.1).unwrap(), threaded.update(2.1).unwrap());
+        assert!(threaded.update(f64::NAN).is_err());
     }
 
     #[test]

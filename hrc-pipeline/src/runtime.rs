@@ -490,6 +490,8 @@ where
     let perception_name = perception.name();
     let robot_name = robot.name();
     let rate_hz = source.rate_hz();
+    // The robot stage: the robot in its own thread, answering the decision stage.
+    let robot = crate::robot::RobotThread::spawn(robot)?;
     let clock = Clock::start();
     let wall0 = Instant::now();
     let failure = Arc::new(Failure(Mutex::new(None)));
@@ -717,7 +719,7 @@ where
         let mut stale = false;
         let mut next_wall_tick = Instant::now() + Duration::from_secs_f64(tick_dt);
         let mut result: Result<()> = Ok(());
-        let on_tick = |stage: &mut DecisionStage<R>,
+        let on_tick = |stage: &mut DecisionStage<crate::robot::RobotThread>,
                        now_s: f64,
                        stale: &mut bool,
                        last: Option<f64>,
