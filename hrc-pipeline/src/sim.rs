@@ -318,7 +318,7 @@ fn lerp_pose(a: &BodyPose, b: &BodyPose, u: f64) -> BodyPose {
 }
 
 /// Height of the wrists above a parcel's top when the hands hold it, metres.
-const GRIP_ABOVE_TOP_M: f64 = 0.05;
+const GRIP_ABOVE_TOP_M: f64 = 0.02;
 
 /// Stride length of the walk, metres.
 const STRIDE_M: f64 = 0.75;
@@ -563,6 +563,71 @@ impl Workcell {
         self.segments.push(seg);
     }
 
+    /// Walks the operator from `pose` to `to_m` (turning on the spot first), labelled as `seg`.
+    fn walk_to(&mut self, t: &mut f64, pose: &mut BodyPose, to_m: [f64; 2], seg: Segment) {
+        let Some(h) = heading_towards(pose.position_m, to_m) else {
+            return;
+        };
+        let mut turned = *pose;
+        turned.heading_rad = pose.heading_rad + wrap(h - pose.heading_rad);
+        let turn_s = 0.15 + 0.25 * wrap(h - pose.heading_rad).abs() / PI;
+        self.phase(t, *pose, turned, turn_s, seg);
+        let mut arrived = turned;
+        arrived.position_m = to_m;
+        let (dx, dy) = (to_m[0] - pose.position_m[0], to_m[1] - pose.position_m[1]);
+        let walk_s = (dx * dx + dy * dy).sqrt() / self.scenario.operator.walk_speed_mps;
+        self.phase(
+            t,
+            turned,
+            arrived,
+            walk_s,
+            Segment {
+                walking: true,
+                ..seg
+            },
+        );
+        *pose = arrived;
+    }
+
+    /// The start of a pick or a reach: spawns the parcel `(type, position, yaw in degrees)`
+    /// and walks the operator to where, bent `(style, trunk twist)` with the wrists
+    /// `above_top_m` over the parcel's top, it will be reached. Returns the parcel type, the
+    /// instance, the trial number, the bent pose and the task's label.
+    fn approach(
+        &mut self,
+        t: &mut f64,
+        pose: &mut BodyPose,
+        (parcel, at_m, yaw_deg): (&str, [f64; 2], f64),
+        (style, twist_rad): (LiftStyle, f64),
+        above_top_m: f64,
+    ) -> Result<(ParcelSpec, usize, usize, BodyPose, Segment)> {
+        let spec = self.parcel_spec(parcel)?;
+        let id = self.spawn(&spec, at_m, yaw_deg, *t);
+        let trial = self.trials.len();
+        let h = heading_towards(pose.position_m, at_m).unwrap_or(pose.heading_rad);
+        let bottom = bend_pose(
+            *pose,
+            style,
+            h,
+            twist_rad,
+            at_m,
+            spec.size_m[2] + above_top_m,
+        );
+        let tag = Segment {
+            start_s: *t,
+            end_s: *t,
+            from: *pose,
+            to: *pose,
+            walking: false,
+            holding: None,
+            action: None,
+            trial: Some(trial),
+            parcel: Some(id),
+        };
+        self.walk_to(t, pose, bottom.position_m, tag);
+        Ok((spec, id, trial, bottom, tag))
+    }
+
     /// Appends a phase from `from` to `to` lasting `dt_s`, labelled as `tag`, and advances `t`.
     fn phase(&mut self, t: &mut f64, from: BodyPose, to: BodyPose, dt_s: f64, tag: Segment) {
         self.push(Segment {
@@ -577,7 +642,6 @@ impl Workcell {
 
     fn build_timeline(&mut self, dims: BodyDimensions) -> Result<()> {
         let sc = self.scenario.clone();
-        let speed = sc.operator.walk_speed_mps;
         let mut t = 0.0;
         let mut pose = neutral(dims);
         pose.position_m = sc.operator.start_m;
@@ -593,37 +657,6 @@ impl Workcell {
             parcel: None,
         };
         // Walk (turning first) from the current pose to `to_m`, ending in `end` posture.
-        let walk =
-            |w: &mut Self, t: &mut f64, pose: &mut BodyPose, to_m: [f64; 2], seg: Segment| {
-                let Some(h) = heading_towards(pose.position_m, to_m) else {
-                    return;
-                };
-                let mut turned = *pose;
-                turned.heading_rad = pose.heading_rad + wrap(h - pose.heading_rad);
-                let turn_s = 0.15 + 0.25 * wrap(h - pose.heading_rad).abs() / PI;
-                w.push(Segment {
-                    start_s: *t,
-                    end_s: *t + turn_s,
-                    from: *pose,
-                    to: turned,
-                    ..seg
-                });
-                *t += turn_s;
-                let mut arrived = turned;
-                arrived.position_m = to_m;
-                let (dx, dy) = (to_m[0] - pose.position_m[0], to_m[1] - pose.position_m[1]);
-                let dur = (dx * dx + dy * dy).sqrt() / speed;
-                w.push(Segment {
-                    start_s: *t,
-                    end_s: *t + dur,
-                    from: turned,
-                    to: arrived,
-                    walking: true,
-                    ..seg
-                });
-                *t += dur;
-                *pose = arrived;
-            };
         for _ in 0..sc.repeat {
             for task in &sc.tasks {
                 match task {
@@ -634,7 +667,7 @@ impl Workcell {
                     }
                     TaskSpec::Walk { to_m } => {
                         let seg = plain(pose, pose, t, 0.0);
-                        walk(self, &mut t, &mut pose, *to_m, seg);
+                        self.walk_to(&mut t, &mut pose, *to_m, seg);
                     }
                     TaskSpec::Pick {
                         parcel,
@@ -647,26 +680,15 @@ impl Workcell {
                         lift_twist_deg,
                         hold_s,
                     } => {
-                        let spec = self.parcel_spec(parcel)?;
-                        let id = self.spawn(&spec, *at_m, *yaw_deg, t);
-                        let trial = self.trials.len();
                         let start = t;
+                        let (spec, id, trial, bottom, tag) = self.approach(
+                            &mut t,
+                            &mut pose,
+                            (parcel, *at_m, *yaw_deg),
+                            (*style, lift_twist_deg.to_radians()),
+                            GRIP_ABOVE_TOP_M,
+                        )?;
                         let top = spec.size_m[2];
-                        let h = heading_towards(pose.position_m, *at_m).unwrap_or(pose.heading_rad);
-                        let bottom = bend_pose(
-                            pose,
-                            *style,
-                            h,
-                            lift_twist_deg.to_radians(),
-                            *at_m,
-                            top + 0.02,
-                        );
-                        let tag = Segment {
-                            trial: Some(trial),
-                            parcel: Some(id),
-                            ..plain(pose, pose, t, 0.0)
-                        };
-                        walk(self, &mut t, &mut pose, bottom.position_m, tag);
                         // Bend down.
                         self.phase(
                             &mut t,
@@ -713,9 +735,9 @@ impl Workcell {
                             holding: Some(id),
                             ..tag
                         };
-                        walk(self, &mut t, &mut pose, *place_m, carry_tag);
+                        self.walk_to(&mut t, &mut pose, *place_m, carry_tag);
                         // Place.
-                        // The wrists where they held the parcel (0.05 m above its top) with
+                        // The wrists where they held the parcel (GRIP_ABOVE_TOP_M above its top) with
                         // the parcel on the surface; below where hanging arms reach, the
                         // operator bends.
                         let target = place_height_m + top + GRIP_ABOVE_TOP_M;
@@ -784,19 +806,14 @@ impl Workcell {
                         style,
                         hover_m,
                     } => {
-                        let spec = self.parcel_spec(parcel)?;
-                        let id = self.spawn(&spec, *at_m, *yaw_deg, t);
-                        let trial = self.trials.len();
                         let start = t;
-                        let h = heading_towards(pose.position_m, *at_m).unwrap_or(pose.heading_rad);
-                        let bottom =
-                            bend_pose(pose, *style, h, 0.0, *at_m, spec.size_m[2] + hover_m);
-                        let tag = Segment {
-                            trial: Some(trial),
-                            parcel: Some(id),
-                            ..plain(pose, pose, t, 0.0)
-                        };
-                        walk(self, &mut t, &mut pose, bottom.position_m, tag);
+                        let (_, id, trial, bottom, tag) = self.approach(
+                            &mut t,
+                            &mut pose,
+                            (parcel, *at_m, *yaw_deg),
+                            (*style, 0.0),
+                            *hover_m,
+                        )?;
                         self.phase(&mut t, pose, bottom, 1.1, tag);
                         self.phase(&mut t, bottom, bottom, 0.5, tag);
                         let mut back = neutral(dims);
