@@ -297,6 +297,19 @@ impl PortValue for Vec<f64> {
     }
 }
 
+/// `{key}` → `key` (spaces around allowed): the blackboard entry a port or
+/// attribute value points to; `None` when the value is not a pointer
+/// (BT.CPP's `TreeNode::stripBlackboardPointer`).
+#[must_use]
+pub fn strip_pointer(s: &str) -> Option<&str> {
+    let t = s.trim_matches(' ');
+    if t.len() >= 3 && t.starts_with('{') && t.ends_with('}') {
+        t.get(1..t.len() - 1)
+    } else {
+        None
+    }
+}
+
 /// Parses a string into a value of the given port type (BT.CPP's
 /// `PortInfo::parseString`). `Any` and `String` keep the string.
 ///

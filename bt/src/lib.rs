@@ -16,7 +16,9 @@ pub mod xml;
 
 pub use blackboard::{Blackboard, EntryId, PortType, PortValue, ScopeId};
 pub use error::{Error, Result};
-pub use node::{Condition, NodeCtx, PortDirection, PortSpec, StatefulAction, SyncAction, Waker};
+pub use node::{
+    Condition, NodeCtx, NodeId, PortDirection, PortSpec, StatefulAction, SyncAction, Waker,
+};
 pub use observer::{
     Callback, JsonLinesLogger, NodeStats, Observer, StatusChange, TickTrace, TimingStats,
     TraceEvent,
@@ -24,5 +26,5 @@ pub use observer::{
 pub use registry::{Manifest, NodeConfig, NodeKind, Registry, input_port, output_port};
 pub use script::{Script, ScriptError, Value};
 pub use status::Status;
-pub use tree::{NodeId, SubtreeInfo, Tree};
+pub use tree::{SubtreeInfo, Tree};
 pub use xml::TreeDocument;

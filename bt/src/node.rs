@@ -1,13 +1,77 @@
 //! The node types users write: synchronous actions, stateful asynchronous
 //! actions and conditions, with their ports.
 
-use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Duration;
 
 use crate::blackboard::{Blackboard, EntryId, PortType, PortValue, ScopeId};
 use crate::error::{Error, Result};
 use crate::script::Value;
 use crate::status::Status;
-use crate::tree::WakeSignal;
+
+/// Index of a node in its tree. The root is `NodeId(0)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct NodeId(pub u32);
+
+impl NodeId {
+    pub(crate) fn ix(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// The wake-up signal shared by a tree and its asynchronous actions
+/// (BT.CPP's `WakeUpSignal`).
+#[derive(Debug, Default)]
+pub(crate) struct WakeSignal {
+    flag: AtomicBool,
+    lock: Mutex<()>,
+    cv: Condvar,
+}
+
+impl WakeSignal {
+    /// Sets the signal and wakes a sleeping `tick_while_running`.
+    pub(crate) fn emit(&self) {
+        self.flag.store(true, Ordering::Release);
+        if let Ok(_guard) = self.lock.lock() {
+            self.cv.notify_all();
+        }
+    }
+
+    /// Reads and clears the signal (no lock).
+    pub(crate) fn take(&self) -> bool {
+        self.flag.swap(false, Ordering::AcqRel)
+    }
+
+    /// Waits up to `timeout` for the signal; clears it; true when it came.
+    pub(crate) fn wait_for(&self, timeout: Duration) -> bool {
+        if self.take() {
+            return true;
+        }
+        if let Ok(guard) = self.lock.lock() {
+            let _unused = self
+                .cv
+                .wait_timeout_while(guard, timeout, |()| !self.flag.load(Ordering::Acquire));
+        }
+        self.take()
+    }
+}
+
+/// Whether `name` may be a port name (BT.CPP's `IsAllowedPortName`): it
+/// starts with a letter and is neither `name` nor `ID`, or it is `_autoremap`.
+#[must_use]
+pub fn is_allowed_port_name(name: &str) -> bool {
+    if name == "_autoremap" {
+        return true;
+    }
+    let Some(first) = name.chars().next() else {
+        return false;
+    };
+    if !first.is_ascii_alphabetic() {
+        return false;
+    }
+    name != "name" && name != "ID"
+}
 
 /// Which way data flows through a port.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

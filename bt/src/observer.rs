@@ -8,8 +8,8 @@ use std::collections::HashMap;
 use std::io::Write;
 use std::time::Duration;
 
+use crate::node::NodeId;
 use crate::status::Status;
-use crate::tree::NodeId;
 
 /// One status change of one node.
 #[derive(Clone, Copy, Debug)]

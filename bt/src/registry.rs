@@ -8,7 +8,7 @@ use crate::blackboard::{PortType, PortValue};
 use crate::error::{Error, Result};
 use crate::node::{
     Condition, FnCondition, FnSync, NodeCtx, PortDirection, PortSpec, StatefulAction, SyncAction,
-    UserNode,
+    UserNode, is_allowed_port_name,
 };
 use crate::status::Status;
 
@@ -330,7 +330,7 @@ impl Registry {
             return Err(Error::Registry(format!("[{id}] is not a valid node ID")));
         }
         for p in &ports {
-            if !crate::xml::is_allowed_port_name(&p.name) {
+            if !is_allowed_port_name(&p.name) {
                 return Err(Error::Registry(format!(
                     "node [{id}]: [{}] is not an allowed port name",
                     p.name
@@ -470,80 +470,6 @@ impl Registry {
             self.register_enum(n, v)?;
         }
         Ok(())
-    }
-
-    /// Builds a tree from XML text (BT.CPP's `createTreeFromText`): the tree
-    /// `main_tree_to_execute`, else the only one, unless `tree_id` names one.
-    ///
-    /// # Errors
-    /// Malformed XML, unknown nodes, bad attributes or ports.
-    pub fn create_tree_from_text(&self, xml: &str, tree_id: Option<&str>) -> Result<crate::Tree> {
-        let doc = crate::xml::TreeDocument::parse(xml)?;
-        doc.instantiate(self, tree_id)
-    }
-
-    /// Builds a tree from an XML file.
-    ///
-    /// # Errors
-    /// The file cannot be read, or as [`Registry::create_tree_from_text`].
-    pub fn create_tree_from_file(
-        &self,
-        path: impl AsRef<std::path::Path>,
-        tree_id: Option<&str>,
-    ) -> Result<crate::Tree> {
-        let doc = crate::xml::TreeDocument::from_file(path)?;
-        doc.instantiate(self, tree_id)
-    }
-}
-
-impl Registry {
-    /// The `<TreeNodesModel>` of the registered types as a BT.CPP v4
-    /// document (BT.CPP's `writeTreeNodesModelXML`), sorted by ID: load it
-    /// into Groot2 to get the node palette.
-    #[must_use]
-    pub fn tree_nodes_model_xml(&self, include_builtin: bool) -> String {
-        let esc = |s: &str| {
-            s.replace('&', "&amp;")
-                .replace('<', "&lt;")
-                .replace('>', "&gt;")
-                .replace('"', "&quot;")
-        };
-        let mut out = String::from(
-            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<root BTCPP_format=\"4\">\n  <TreeNodesModel>\n",
-        );
-        for id in self.ids() {
-            let Some(m) = self.manifest(id) else { continue };
-            if m.builtin && !include_builtin {
-                continue;
-            }
-            let tag = m.kind.xml_name();
-            if m.ports.is_empty() {
-                out.push_str(&format!("    <{tag} ID=\"{}\"/>\n", esc(id)));
-                continue;
-            }
-            out.push_str(&format!("    <{tag} ID=\"{}\">\n", esc(id)));
-            for p in &m.ports {
-                let mut attrs = format!(" name=\"{}\"", esc(&p.name));
-                if !p.ty.xml_name().is_empty() {
-                    attrs.push_str(&format!(" type=\"{}\"", esc(p.ty.xml_name())));
-                }
-                if let Some(d) = &p.default {
-                    attrs.push_str(&format!(" default=\"{}\"", esc(d)));
-                }
-                let el = p.direction.xml_name();
-                if p.description.is_empty() {
-                    out.push_str(&format!("      <{el}{attrs}/>\n"));
-                } else {
-                    out.push_str(&format!(
-                        "      <{el}{attrs}>{}</{el}>\n",
-                        esc(&p.description)
-                    ));
-                }
-            }
-            out.push_str(&format!("    </{tag}>\n"));
-        }
-        out.push_str("  </TreeNodesModel>\n</root>\n");
-        out
     }
 }
 

@@ -7,18 +7,24 @@
 //! explicitly (`<Action ID="MoveToParcel"/>`, `<Condition ID=...>`,
 //! `<Control ID=...>`, `<Decorator ID=...>`, `<SubTree ID=...>`).
 //! Every error names the line and the element.
+//!
+//! This module is the only one that knows XML: it builds a [`Tree`] with the
+//! node types of a [`Registry`], and defines the XML methods of both
+//! ([`Registry::create_tree_from_text`], [`Registry::create_tree_from_file`],
+//! [`Registry::tree_nodes_model_xml`], [`Tree::to_xml`]), so neither the tree
+//! nor the registry imports it.
 
 use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
 
-use crate::blackboard::{Blackboard, PortType, ScopeId, parse_as};
+use crate::blackboard::{Blackboard, PortType, ScopeId, parse_as, parse_bool, strip_pointer};
 use crate::error::{Error, Result};
-use crate::node::{Binding, Port, PortDirection, PortSpec};
+use crate::node::{Binding, NodeId, Port, PortDirection, PortSpec, is_allowed_port_name};
 use crate::registry::{Builder, Manifest, NodeConfig, NodeKind, Registry};
 use crate::script::{Script, Value};
 use crate::status::Status;
-use crate::tree::{Conditions, Kind, Node, POST_NAMES, PRE_NAMES, SeqFlavor, SubtreeInfo, Tree};
+use crate::tree::{Conditions, Kind, Node, POST_NAMES, PRE_NAMES, SubtreeInfo, Tree};
 
 /// An element of a loaded document, owned.
 #[derive(Clone, Debug, PartialEq)]
@@ -78,32 +84,6 @@ pub struct TreeDocument {
     trees: Vec<(String, Element)>,
     main: Option<String>,
     models: HashMap<String, Model>,
-}
-
-/// Whether `name` may be a port name (BT.CPP's `IsAllowedPortName`).
-#[must_use]
-pub fn is_allowed_port_name(name: &str) -> bool {
-    if name == "_autoremap" {
-        return true;
-    }
-    let Some(first) = name.chars().next() else {
-        return false;
-    };
-    if !first.is_ascii_alphabetic() {
-        return false;
-    }
-    name != "name" && name != "ID"
-}
-
-/// `{key}` → `key` (spaces around allowed); `None` when not a pointer.
-#[must_use]
-pub fn strip_pointer(s: &str) -> Option<&str> {
-    let t = s.trim_matches(' ');
-    if t.len() >= 3 && t.starts_with('{') && t.ends_with('}') {
-        t.get(1..t.len() - 1)
-    } else {
-        None
-    }
 }
 
 /// 1-based line of a byte offset, from the offsets where lines start.
@@ -402,7 +382,7 @@ impl<'a> Build<'a> {
         self.subtrees.push(SubtreeInfo {
             tree_id: id.to_owned(),
             instance_path: path.clone(),
-            root: crate::tree::NodeId(root),
+            root: NodeId(root),
             scope,
         });
         let Some(first) = el.children.first() else {
@@ -543,7 +523,7 @@ impl<'a> Build<'a> {
                 };
                 Kind::User(make(&cfg))
             }
-            _ => builtin_kind(&id, n_children),
+            _ => Kind::builtin(&id, n_children),
         };
         let node_kind = parse_literal_script(el, node_kind, &ports)?;
         self.nodes.push(Node {
@@ -657,9 +637,7 @@ impl<'a> Build<'a> {
     fn subtree_scope(&mut self, el: &Element, id: &str, parent: ScopeId) -> Result<ScopeId> {
         let autoremap = match el.attr("_autoremap") {
             None => false,
-            Some(v) => {
-                crate::blackboard::parse_bool(v).map_err(|m| el.err(format!("_autoremap: {m}")))?
-            }
+            Some(v) => parse_bool(v).map_err(|m| el.err(format!("_autoremap: {m}")))?,
         };
         let scope = self.bb.add_scope(parent, autoremap);
         let mut remap: Vec<(String, String)> = el
@@ -741,110 +719,74 @@ fn parse_literal_script(el: &Element, mut kind: Kind, ports: &[Port]) -> Result<
     Ok(kind)
 }
 
-fn builtin_kind(id: &str, n_children: usize) -> Kind {
-    let seq = |flavor| Kind::Seq {
-        flavor,
-        idx: 0,
-        skipped: 0,
-    };
-    match id {
-        "Sequence" => seq(SeqFlavor::Sequence),
-        "AsyncSequence" => seq(SeqFlavor::AsyncSequence),
-        "SequenceWithMemory" => seq(SeqFlavor::SequenceWithMemory),
-        "Fallback" => seq(SeqFlavor::Fallback),
-        "AsyncFallback" => seq(SeqFlavor::AsyncFallback),
-        "ReactiveSequence" => Kind::Reactive {
-            fallback: false,
-            running: None,
-        },
-        "ReactiveFallback" => Kind::Reactive {
-            fallback: true,
-            running: None,
-        },
-        "Parallel" => Kind::Parallel {
-            completed: vec![false; n_children],
-            success: 0,
-            failure: 0,
-        },
-        "ParallelAll" => Kind::ParallelAll {
-            completed: vec![false; n_children],
-            done: 0,
-            failure: 0,
-        },
-        "IfThenElse" => Kind::IfThenElse { idx: 0 },
-        "WhileDoElse" => Kind::WhileDoElse,
-        "Switch2" => Kind::Switch {
-            cases: 2,
-            running: None,
-        },
-        "Switch3" => Kind::Switch {
-            cases: 3,
-            running: None,
-        },
-        "Switch4" => Kind::Switch {
-            cases: 4,
-            running: None,
-        },
-        "Switch5" => Kind::Switch {
-            cases: 5,
-            running: None,
-        },
-        "Switch6" => Kind::Switch {
-            cases: 6,
-            running: None,
-        },
-        "Inverter" => Kind::Inverter,
-        "ForceSuccess" => Kind::ForceSuccess,
-        "ForceFailure" => Kind::ForceFailure,
-        "RetryUntilSuccessful" => Kind::Retry { count: 0 },
-        "Repeat" => Kind::Repeat { count: 0 },
-        "KeepRunningUntilFailure" => Kind::KeepRunningUntilFailure,
-        "RunOnce" => Kind::RunOnce {
-            ticked: false,
-            returned: Status::Idle,
-        },
-        "Timeout" => Kind::Timeout {
-            started: false,
-            deadline: None,
-            child_halted: false,
-        },
-        "Delay" => Kind::Delay {
-            started: false,
-            deadline: None,
-            complete: false,
-        },
-        "Precondition" => Kind::Precondition {
-            running: false,
-            cache: None,
-        },
-        "AlwaysFailure" => Kind::AlwaysFailure,
-        "LoopInt" | "LoopBool" | "LoopDouble" | "LoopString" => Kind::Loop {
-            ty: match id {
-                "LoopInt" => PortType::Int,
-                "LoopBool" => PortType::Bool,
-                "LoopDouble" => PortType::Double,
-                _ => PortType::String,
-            },
-            child_running: false,
-            current: None,
-        },
-        "WasEntryUpdated" => Kind::WasEntryUpdated { last: 0 },
-        "SkipUnlessUpdated" => Kind::EntryUpdated {
-            if_not: Status::Skipped,
-            last: None,
-            executing: false,
-        },
-        "WaitValueUpdate" => Kind::EntryUpdated {
-            if_not: Status::Running,
-            last: None,
-            executing: false,
-        },
-        "Sleep" => Kind::Sleep { deadline: None },
-        "Script" => Kind::Script { cache: None },
-        "ScriptCondition" => Kind::ScriptCondition { cache: None },
-        "SetBlackboard" => Kind::SetBlackboard,
-        "UnsetBlackboard" => Kind::UnsetBlackboard,
-        _ => Kind::AlwaysSuccess,
+/// Building trees from XML and writing the registry's node models: these
+/// methods of [`Registry`] live here so that the registry knows nothing of
+/// XML.
+impl Registry {
+    /// Builds a tree from XML text (BT.CPP's `createTreeFromText`): the tree
+    /// `main_tree_to_execute`, else the only one, unless `tree_id` names one.
+    ///
+    /// # Errors
+    /// Malformed XML, unknown nodes, bad attributes or ports.
+    pub fn create_tree_from_text(&self, xml: &str, tree_id: Option<&str>) -> Result<Tree> {
+        let doc = TreeDocument::parse(xml)?;
+        doc.instantiate(self, tree_id)
+    }
+
+    /// Builds a tree from an XML file.
+    ///
+    /// # Errors
+    /// The file cannot be read, or as [`Registry::create_tree_from_text`].
+    pub fn create_tree_from_file(
+        &self,
+        path: impl AsRef<Path>,
+        tree_id: Option<&str>,
+    ) -> Result<Tree> {
+        let doc = TreeDocument::from_file(path)?;
+        doc.instantiate(self, tree_id)
+    }
+
+    /// The `<TreeNodesModel>` of the registered types as a BT.CPP v4
+    /// document (BT.CPP's `writeTreeNodesModelXML`), sorted by ID: load it
+    /// into Groot2 to get the node palette.
+    #[must_use]
+    pub fn tree_nodes_model_xml(&self, include_builtin: bool) -> String {
+        let mut out = String::from(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<root BTCPP_format=\"4\">\n  <TreeNodesModel>\n",
+        );
+        for id in self.ids() {
+            let Some(m) = self.manifest(id) else { continue };
+            if m.builtin && !include_builtin {
+                continue;
+            }
+            let tag = m.kind.xml_name();
+            if m.ports.is_empty() {
+                out.push_str(&format!("    <{tag} ID=\"{}\"/>\n", escape(id)));
+                continue;
+            }
+            out.push_str(&format!("    <{tag} ID=\"{}\">\n", escape(id)));
+            for p in &m.ports {
+                let mut attrs = format!(" name=\"{}\"", escape(&p.name));
+                if !p.ty.xml_name().is_empty() {
+                    attrs.push_str(&format!(" type=\"{}\"", escape(p.ty.xml_name())));
+                }
+                if let Some(d) = &p.default {
+                    attrs.push_str(&format!(" default=\"{}\"", escape(d)));
+                }
+                let el = p.direction.xml_name();
+                if p.description.is_empty() {
+                    out.push_str(&format!("      <{el}{attrs}/>\n"));
+                } else {
+                    out.push_str(&format!(
+                        "      <{el}{attrs}>{}</{el}>\n",
+                        escape(&p.description)
+                    ));
+                }
+            }
+            out.push_str(&format!("    </{tag}>\n"));
+        }
+        out.push_str("  </TreeNodesModel>\n</root>\n");
+        out
     }
 }
 
