@@ -1,4 +1,8 @@
 //! The crate's error type.
+//!
+//! A variant that wraps another error (`Script`, `Io`) says where it happened
+//! and leaves the cause to [`std::error::Error::source`], so a report that
+//! prints the whole chain (`error: a: b`) shows each text once.
 
 use std::path::PathBuf;
 
@@ -58,8 +62,8 @@ pub enum Error {
         /// What was wrong.
         message: String,
     },
-    /// A script failed to parse or to run.
-    #[error("node '{node}': script `{script}`: {source}")]
+    /// A script failed to parse or to run (the script's error is the source).
+    #[error("node '{node}': script `{script}`")]
     Script {
         /// The node the script belongs to.
         node: String,
@@ -80,8 +84,8 @@ pub enum Error {
     /// Registering a node type failed (e.g. the ID is taken).
     #[error("registry: {0}")]
     Registry(String),
-    /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    /// A file could not be read or written (the I/O error is the source).
+    #[error("file {}", path.display())]
     Io {
         /// The file.
         path: PathBuf,

@@ -70,6 +70,18 @@ fn parse_args() -> Result<Args, String> {
     })
 }
 
+/// The error and its causes, `a: b: c` (each wrapped error's text once).
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut out = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        out.push_str(": ");
+        out.push_str(&s.to_string());
+        source = s.source();
+    }
+    out
+}
+
 fn main() -> ExitCode {
     let args = match parse_args() {
         Ok(a) => a,
@@ -91,7 +103,7 @@ fn main() -> ExitCode {
             Ok(t) => match LeafScript::parse(&t) {
                 Ok(s) => s,
                 Err(e) => {
-                    eprintln!("error: {path}: {e}");
+                    eprintln!("error: {path}: {}", chain(&e));
                     return ExitCode::FAILURE;
                 }
             },
@@ -104,7 +116,7 @@ fn main() -> ExitCode {
     let mut run = match DryRun::new(&xml, script, args.options) {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("error: {}: {e}", args.tree);
+            eprintln!("error: {}: {}", args.tree, chain(&e));
             return ExitCode::FAILURE;
         }
     };
@@ -117,7 +129,7 @@ fn main() -> ExitCode {
                 ExitCode::SUCCESS
             }
             Err(e) => {
-                eprintln!("error: {e}");
+                eprintln!("error: {}", chain(&e));
                 ExitCode::FAILURE
             }
         };
@@ -134,7 +146,7 @@ fn main() -> ExitCode {
                 let _ = writeln!(out, "{l}");
             }
             let _ = out.flush();
-            eprintln!("error: {e}");
+            eprintln!("error: {}", chain(&e));
             ExitCode::FAILURE
         }
     }

@@ -318,6 +318,7 @@ impl Env for MapEnv {
 
 /// An error from parsing or running a script.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ScriptError {
     /// The script is not valid; found by [`Script::parse`].
     #[error("script parse error at byte {position}: {message}")]
