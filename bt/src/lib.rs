@@ -1,5 +1,10 @@
 #![doc = include_str!("../README.md")]
+//!
+//! ## Features
+#![doc = document_features::document_features!()]
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![forbid(unsafe_code)]
+#![deny(missing_docs)]
 
 pub mod blackboard;
 pub mod dryrun;
