@@ -43,10 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 }
 
 /// Runs the cases on every core, keeping their order.
-fn run_parallel(
-    cases: &[Case],
-    mode: Mode,
-) -> Result<Vec<Outcome>, hrc_volumetric::VolumetricError> {
+fn run_parallel(cases: &[Case], mode: Mode) -> Result<Vec<Outcome>, hrc_volumetric::Error> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let chunk = cases.len().div_ceil(threads).max(1);
     std::thread::scope(|scope| {

@@ -4,9 +4,9 @@
 //! The `accuracy` example runs [`Grid::full`] and prints the tables of the README; the tests
 //! run a subset of it.
 
-use crate::error::{Result, VolumetricError};
+use crate::error::{Error, Result};
 use crate::estimate::{Config, Estimate, Estimator, Mode};
-use crate::frame::{DepthImage, Mask, Region};
+use crate::input::{DepthImage, Mask, Region};
 use crate::intrinsics::Intrinsics;
 use crate::noise::DepthNoise;
 use crate::render::{BoxSpec, Camera, Scene};
@@ -102,7 +102,7 @@ pub enum Outcome {
         true_weight_kg: f64,
     },
     /// The estimator failed on a parcel in view (counted as a failure).
-    Failed(VolumetricError),
+    Failed(Error),
 }
 
 impl Outcome {
@@ -129,7 +129,7 @@ pub fn scene(case: &Case, noise: DepthNoise) -> Result<Scene> {
         case.distance_m,
         case.tilt_deg.to_radians(),
     )
-    .ok_or_else(|| VolumetricError::Scene("camera at its target".to_owned()))?;
+    .ok_or_else(|| Error::Scene("camera at its target".to_owned()))?;
     Ok(Scene {
         camera,
         boxes: vec![BoxSpec::on_floor(

@@ -1,11 +1,9 @@
 //! The crate's error type.
 
-use thiserror::Error;
-
 /// Everything that can go wrong in this crate. Each variant says what was wrong and where.
-#[derive(Debug, Clone, PartialEq, Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
-pub enum VolumetricError {
+pub enum Error {
     /// Camera intrinsics that cannot describe a camera.
     #[error("invalid intrinsics: {field} = {value} ({why})")]
     Intrinsics {
@@ -116,5 +114,5 @@ pub enum VolumetricError {
     Scene(String),
 }
 
-/// `Result` with [`VolumetricError`].
-pub type Result<T> = core::result::Result<T, VolumetricError>;
+/// `Result` with [`Error`].
+pub type Result<T, E = Error> = core::result::Result<T, E>;

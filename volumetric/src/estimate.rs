@@ -1,8 +1,8 @@
 //! The estimator: parcel size, volume and volumetric weight from depth and a mask.
 
-use crate::error::{Result, VolumetricError};
-use crate::frame::{DepthImage, PixelBox, Region};
+use crate::error::{Error, Result};
 use crate::geometry::{self, FittedPlane, Plane, PlaneFit, Rectangle};
+use crate::input::{DepthImage, PixelBox, Region};
 use crate::intrinsics::{Distortion, Intrinsics};
 use crate::noise::DepthNoise;
 
@@ -20,13 +20,13 @@ pub enum Mode {
 }
 
 impl core::str::FromStr for Mode {
-    type Err = VolumetricError;
+    type Err = Error;
 
     fn from_str(s: &str) -> Result<Self> {
         match s {
             "metric" => Ok(Self::Metric),
             "paper" => Ok(Self::Paper),
-            other => Err(VolumetricError::Config {
+            other => Err(Error::Config {
                 field: "mode",
                 value: other.to_owned(),
                 why: "expected metric or paper",
@@ -89,7 +89,7 @@ impl Default for Config {
 impl Config {
     /// Checks every setting; the error names the first bad one.
     pub fn validate(&self) -> Result<()> {
-        let bad = |field, value: String, why| Err(VolumetricError::Config { field, value, why });
+        let bad = |field, value: String, why| Err(Error::Config { field, value, why });
         if !(self.factor_cm3_per_kg.is_finite() && self.factor_cm3_per_kg > 0.0) {
             return bad(
                 "factor_cm3_per_kg",
@@ -343,7 +343,7 @@ impl Estimator {
     ) -> Result<Estimate> {
         intrinsics.validate()?;
         if depth.width() != intrinsics.width || depth.height() != intrinsics.height {
-            return Err(VolumetricError::SizeMismatch {
+            return Err(Error::SizeMismatch {
                 what: "depth",
                 width: depth.width(),
                 height: depth.height(),
@@ -355,7 +355,7 @@ impl Estimator {
         if let Region::Mask(mask) = region
             && (mask.width() != depth.width() || mask.height() != depth.height())
         {
-            return Err(VolumetricError::SizeMismatch {
+            return Err(Error::SizeMismatch {
                 what: "mask",
                 width: mask.width(),
                 height: mask.height(),
@@ -365,7 +365,7 @@ impl Estimator {
             });
         }
         let bbox = match region {
-            Region::Mask(mask) => mask.bounding_box().ok_or(VolumetricError::EmptyMask)?,
+            Region::Mask(mask) => mask.bounding_box().ok_or(Error::EmptyMask)?,
             Region::Box(b) => {
                 b.validate(depth.width(), depth.height())?;
                 b
@@ -379,7 +379,7 @@ impl Estimator {
 
     fn paper(&self, depth: &DepthImage<'_>, bbox: PixelBox, intr: &Intrinsics) -> Result<Estimate> {
         let cfg = &self.config;
-        let dmax = cfg.dmax_m.ok_or(VolumetricError::Config {
+        let dmax = cfg.dmax_m.ok_or(Error::Config {
             field: "dmax_m",
             value: "none".to_owned(),
             why: "paper mode needs Dmax, the distance to the support surface",
@@ -395,7 +395,7 @@ impl Estimator {
             }
         }
         if n < cfg.min_parcel_pixels {
-            return Err(VolumetricError::TooFewValidPixels {
+            return Err(Error::TooFewValidPixels {
                 region: "box",
                 found: n,
                 needed: cfg.min_parcel_pixels,
@@ -404,7 +404,7 @@ impl Estimator {
         let d_object = sum / n as f64;
         let var = ((sum2 - sum * sum / n as f64) / (n as f64 - 1.0).max(1.0)).max(0.0);
         if dmax <= d_object {
-            return Err(VolumetricError::Geometry(
+            return Err(Error::Geometry(
                 "Dmax is not beyond the mean depth in the box",
             ));
         }
@@ -476,16 +476,16 @@ impl Estimator {
         let cfg = self.config;
         let (iw, ih) = (depth.width(), depth.height());
         if bbox.x == 0 {
-            return Err(VolumetricError::MaskTouchesBorder { side: "left" });
+            return Err(Error::MaskTouchesBorder { side: "left" });
         }
         if bbox.y == 0 {
-            return Err(VolumetricError::MaskTouchesBorder { side: "top" });
+            return Err(Error::MaskTouchesBorder { side: "top" });
         }
         if bbox.x + bbox.width >= iw {
-            return Err(VolumetricError::MaskTouchesBorder { side: "right" });
+            return Err(Error::MaskTouchesBorder { side: "right" });
         }
         if bbox.y + bbox.height >= ih {
-            return Err(VolumetricError::MaskTouchesBorder { side: "bottom" });
+            return Err(Error::MaskTouchesBorder { side: "bottom" });
         }
         let margin = cfg.ring_gap_px + cfg.ring_width_px + 1;
         let x0 = bbox.x.saturating_sub(margin);
@@ -575,7 +575,7 @@ impl Estimator {
             Some(p) => (p.facing([0.0; 3]), None),
             None => {
                 if s.ring.len() < cfg.min_support_pixels {
-                    return Err(VolumetricError::TooFewValidPixels {
+                    return Err(Error::TooFewValidPixels {
                         region: "support ring",
                         found: s.ring.len(),
                         needed: cfg.min_support_pixels,
@@ -587,7 +587,7 @@ impl Estimator {
         };
         let camera_height = plane.signed_distance([0.0; 3]);
         if camera_height < 0.05 {
-            return Err(VolumetricError::DegeneratePlane(
+            return Err(Error::DegeneratePlane(
                 "the camera lies on the support plane",
             ));
         }
@@ -608,7 +608,7 @@ impl Estimator {
         }
         let parcel_pixels = s.inside.iter().filter(|v| **v).count();
         if parcel_pixels == 0 {
-            return Err(VolumetricError::EmptyMask);
+            return Err(Error::EmptyMask);
         }
         let inside = &s.inside;
         chessboard_distance(
@@ -643,7 +643,7 @@ impl Estimator {
             }
         }
         if s.top.len() < cfg.min_parcel_pixels {
-            return Err(VolumetricError::TooFewValidPixels {
+            return Err(Error::TooFewValidPixels {
                 region: "parcel top",
                 found: s.top.len(),
                 needed: cfg.min_parcel_pixels,
@@ -675,14 +675,12 @@ impl Estimator {
             }
         }
         if h0.is_nan() || h0 <= 0.0 {
-            return Err(VolumetricError::Geometry(
+            return Err(Error::Geometry(
                 "the parcel does not stand above the support plane",
             ));
         }
         if h0 >= camera_height {
-            return Err(VolumetricError::Geometry(
-                "the parcel top is not below the camera",
-            ));
+            return Err(Error::Geometry("the parcel top is not below the camera"));
         }
 
         let basis = plane.basis();
@@ -711,7 +709,7 @@ impl Estimator {
         }
         let used = layer.len();
         let (height, height_std) =
-            trimmed_mean_std(&mut layer).ok_or(VolumetricError::Geometry("no top surface"))?;
+            trimmed_mean_std(&mut layer).ok_or(Error::Geometry("no top surface"))?;
         let (polygon, rect) =
             footprint_rectangle(s, &plane, basis, foot, height).ok_or(DEGENERATE_OUTLINE)?;
 
@@ -759,9 +757,7 @@ impl Estimator {
         let rel_lw = (sigma_edge / rect.length).hypot(sigma_edge / rect.width);
         let sigma_v = dv_h.hypot(volume * rel_lw);
         if !(volume.is_finite() && volume > 0.0) {
-            return Err(VolumetricError::Geometry(
-                "the measured volume is not positive",
-            ));
+            return Err(Error::Geometry("the measured volume is not positive"));
         }
         Ok(self.finish(
             Mode::Metric,
@@ -804,8 +800,7 @@ fn polygon_perimeter(polygon: &[[f64; 2]]) -> f64 {
         .sum()
 }
 
-const DEGENERATE_OUTLINE: VolumetricError =
-    VolumetricError::Geometry("the parcel outline is degenerate");
+const DEGENERATE_OUTLINE: Error = Error::Geometry("the parcel outline is degenerate");
 
 /// Replaces `layer` with the `heights` within `window` of `centre`.
 fn fill_layer(layer: &mut Vec<f64>, heights: &[f64], centre: f64, window: f64) {

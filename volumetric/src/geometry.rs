@@ -8,7 +8,7 @@
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use rand::{RngExt, SeedableRng};
 
-use crate::error::{Result, VolumetricError};
+use crate::error::{Error, Result};
 
 /// A plane `normal . p + offset = 0` with a unit normal; `signed_distance` is positive on the
 /// side the normal points to.
@@ -180,9 +180,7 @@ pub fn least_squares_plane(points: &[[f64; 3]]) -> Option<FittedPlane> {
 /// one more least-squares pass on the inliers of that.
 pub fn fit_plane(points: &[[f64; 3]], fit: &PlaneFit) -> Result<FittedPlane> {
     if points.len() < 3 {
-        return Err(VolumetricError::DegeneratePlane(
-            "fewer than three support points",
-        ));
+        return Err(Error::DegeneratePlane("fewer than three support points"));
     }
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(fit.seed);
     let step = points.len().div_ceil(fit.max_scored.max(1));
@@ -207,9 +205,7 @@ pub fn fit_plane(points: &[[f64; 3]], fit: &PlaneFit) -> Result<FittedPlane> {
             best = Some((count, plane));
         }
     }
-    let (_, hypothesis) = best.ok_or(VolumetricError::DegeneratePlane(
-        "all support points are collinear",
-    ))?;
+    let (_, hypothesis) = best.ok_or(Error::DegeneratePlane("all support points are collinear"))?;
     let mut plane = hypothesis;
     let mut result = None;
     for _ in 0..2 {
@@ -227,11 +223,11 @@ pub fn fit_plane(points: &[[f64; 3]], fit: &PlaneFit) -> Result<FittedPlane> {
         plane = lsq.plane;
         result = Some(lsq);
     }
-    let fitted = result.ok_or(VolumetricError::DegeneratePlane(
+    let fitted = result.ok_or(Error::DegeneratePlane(
         "the support points do not span a plane",
     ))?;
     if fitted.inliers * 2 < points.len() {
-        return Err(VolumetricError::DegeneratePlane(
+        return Err(Error::DegeneratePlane(
             "fewer than half the support points lie on one plane",
         ));
     }

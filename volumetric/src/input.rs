@@ -1,6 +1,7 @@
-//! Depth images and parcel regions (masks and bounding boxes), borrowed from the caller.
+//! The estimator's inputs, borrowed from the caller: depth images and parcel regions
+//! (masks and bounding boxes).
 
-use crate::error::{Result, VolumetricError};
+use crate::error::{Error, Result};
 
 /// The depth samples of a frame, aligned to the colour image. Zero means "no data".
 #[derive(Debug, Clone, Copy)]
@@ -28,7 +29,7 @@ fn check_buffer(
     height: u32,
     stride: usize,
 ) -> Result<()> {
-    let err = || VolumetricError::BufferSize {
+    let err = || Error::BufferSize {
         what,
         len,
         width,
@@ -64,7 +65,7 @@ impl<'a> DepthImage<'a> {
     ) -> Result<Self> {
         check_buffer("depth", data.len(), width, height, stride)?;
         if !(depth_scale_m.is_finite() && depth_scale_m > 0.0) {
-            return Err(VolumetricError::DepthScale(depth_scale_m));
+            return Err(Error::DepthScale(depth_scale_m));
         }
         Ok(Self {
             samples: Samples::Z16 {
@@ -160,7 +161,7 @@ impl PixelBox {
         if inside {
             Ok(())
         } else {
-            Err(VolumetricError::BoundingBox {
+            Err(Error::BoundingBox {
                 x: self.x,
                 y: self.y,
                 width: self.width,

@@ -12,7 +12,7 @@
 //!   terms), and its projection applies the radial factor before the tangential terms
 //!   ("modified" Brown-Conrady), as librealsense does.
 
-use crate::error::{Result, VolumetricError};
+use crate::error::{Error, Result};
 
 /// The lens distortion model of a stream, as librealsense names it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -41,14 +41,14 @@ impl Distortion {
 }
 
 impl core::str::FromStr for Distortion {
-    type Err = VolumetricError;
+    type Err = Error;
 
     fn from_str(s: &str) -> Result<Self> {
         match s {
             "none" => Ok(Self::None),
             "brown_conrady" => Ok(Self::BrownConrady),
             "inverse_brown_conrady" => Ok(Self::InverseBrownConrady),
-            other => Err(VolumetricError::UnknownDistortion(other.to_owned())),
+            other => Err(Error::UnknownDistortion(other.to_owned())),
         }
     }
 }
@@ -122,8 +122,7 @@ impl Intrinsics {
     /// Checks that the intrinsics describe a camera: a non-empty image, positive finite focal
     /// lengths, finite principal point and coefficients.
     pub fn validate(&self) -> Result<()> {
-        let bad =
-            |field, value: String, why| Err(VolumetricError::Intrinsics { field, value, why });
+        let bad = |field, value: String, why| Err(Error::Intrinsics { field, value, why });
         if self.width == 0 {
             return bad("width", self.width.to_string(), "must be at least 1");
         }

@@ -1,18 +1,23 @@
 #![doc = include_str!("../README.md")]
+//!
+//! ## Cargo features
+#![doc = document_features::document_features!()]
+#![cfg_attr(docsrs, feature(doc_cfg))]
+#![deny(missing_docs)]
 
 pub mod accuracy;
 pub mod error;
 pub mod estimate;
-pub mod frame;
 pub mod geometry;
+pub mod input;
 pub mod intrinsics;
 pub mod noise;
 pub mod render;
 
-pub use error::{Result, VolumetricError};
+pub use error::{Error, Result};
 pub use estimate::{Config, Estimate, Estimator, Mode, estimate};
-pub use frame::{DepthImage, Mask, PixelBox, Region};
 pub use geometry::{Plane, PlaneFit};
+pub use input::{DepthImage, Mask, PixelBox, Region};
 pub use intrinsics::{Distortion, Intrinsics};
 pub use noise::DepthNoise;
 pub use render::{BoxSpec, BoxTruth, Camera, Rendering, Scene};

@@ -12,7 +12,7 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 
-use crate::error::{Result, VolumetricError};
+use crate::error::{Error, Result};
 use crate::geometry::Plane;
 use crate::intrinsics::Intrinsics;
 use crate::noise::DepthNoise;
@@ -196,22 +196,22 @@ impl Scene {
         let intr = &self.camera.intrinsics;
         intr.validate()?;
         if let Some(field) = self.noise.validate() {
-            return Err(VolumetricError::Scene(format!(
+            return Err(Error::Scene(format!(
                 "noise parameter {field} is out of range"
             )));
         }
         if !(self.depth_scale_m.is_finite() && self.depth_scale_m > 0.0) {
-            return Err(VolumetricError::DepthScale(self.depth_scale_m));
+            return Err(Error::DepthScale(self.depth_scale_m));
         }
         if self.boxes.len() >= usize::from(u16::MAX) {
-            return Err(VolumetricError::Scene(format!(
+            return Err(Error::Scene(format!(
                 "{} boxes: at most 65534",
                 self.boxes.len()
             )));
         }
         for (i, b) in self.boxes.iter().enumerate() {
             if !b.size_m.iter().all(|s| s.is_finite() && *s > 0.0) {
-                return Err(VolumetricError::Scene(format!(
+                return Err(Error::Scene(format!(
                     "box {i} has size {:?}: sides must be positive",
                     b.size_m
                 )));

@@ -8,8 +8,8 @@
 
 use hrc_volumetric::accuracy::{Case, Grid, Outcome, run_case, summarise};
 use hrc_volumetric::{
-    BoxSpec, Camera, Config, DepthImage, DepthNoise, Distortion, Estimator, Intrinsics, Mask, Mode,
-    PixelBox, Plane, Region, Rendering, Scene, VolumetricError, estimate,
+    BoxSpec, Camera, Config, DepthImage, DepthNoise, Distortion, Error, Estimator, Intrinsics,
+    Mask, Mode, PixelBox, Plane, Region, Rendering, Scene, estimate,
 };
 
 fn scene(size: [f64; 3], distance: f64, tilt_deg: f64, yaw_deg: f64, noise: DepthNoise) -> Scene {
@@ -27,7 +27,7 @@ fn measure(
     frame: &Rendering,
     intr: &Intrinsics,
     config: Config,
-) -> Result<hrc_volumetric::Estimate, VolumetricError> {
+) -> Result<hrc_volumetric::Estimate, Error> {
     let depth = DepthImage::z16(
         &frame.depth_z16,
         frame.width,
@@ -175,7 +175,7 @@ fn paper_mode_follows_the_papers_formula() {
         },
     )
     .unwrap_err();
-    assert!(matches!(err, VolumetricError::Geometry(_)), "{err}");
+    assert!(matches!(err, Error::Geometry(_)), "{err}");
 }
 
 #[test]
@@ -361,7 +361,7 @@ fn errors_say_what_is_wrong() {
         "{err}"
     );
     let err = DepthImage::z16(&frame.depth_z16, 640, 480, -1.0).unwrap_err();
-    assert_eq!(err, VolumetricError::DepthScale(-1.0));
+    assert_eq!(err, Error::DepthScale(-1.0));
 
     // An empty mask, a mask at the border.
     let empty = vec![0u8; 640 * 480];
@@ -372,7 +372,7 @@ fn errors_say_what_is_wrong() {
         &cfg,
     )
     .unwrap_err();
-    assert_eq!(err, VolumetricError::EmptyMask);
+    assert_eq!(err, Error::EmptyMask);
     let mut border = frame.masks[0].clone();
     border[640 * 200] = 255;
     let err = estimate(
@@ -382,7 +382,7 @@ fn errors_say_what_is_wrong() {
         &cfg,
     )
     .unwrap_err();
-    assert_eq!(err, VolumetricError::MaskTouchesBorder { side: "left" });
+    assert_eq!(err, Error::MaskTouchesBorder { side: "left" });
 
     // No depth on the parcel.
     let mut holes = frame.depth_z16.clone();
@@ -402,7 +402,7 @@ fn errors_say_what_is_wrong() {
     assert!(
         matches!(
             err,
-            VolumetricError::TooFewValidPixels {
+            Error::TooFewValidPixels {
                 region: "parcel top",
                 found: 0,
                 needed: 50
@@ -433,7 +433,7 @@ fn errors_say_what_is_wrong() {
     assert!(
         matches!(
             err,
-            VolumetricError::TooFewValidPixels {
+            Error::TooFewValidPixels {
                 region: "support ring",
                 ..
             }
@@ -456,7 +456,7 @@ fn errors_say_what_is_wrong() {
         &cfg,
     )
     .unwrap_err();
-    assert!(matches!(err, VolumetricError::DegeneratePlane(_)), "{err}");
+    assert!(matches!(err, Error::DegeneratePlane(_)), "{err}");
 
     // A box outside the image, bad intrinsics, bad settings.
     let err = estimate(
@@ -471,7 +471,7 @@ fn errors_say_what_is_wrong() {
         &cfg,
     )
     .unwrap_err();
-    assert!(matches!(err, VolumetricError::BoundingBox { .. }), "{err}");
+    assert!(matches!(err, Error::BoundingBox { .. }), "{err}");
     let bad = Intrinsics { fx: 0.0, ..intr };
     let err = estimate(
         &depth,
@@ -531,10 +531,7 @@ fn a_parcel_seen_from_below_its_top_is_an_error() {
     )
     .unwrap_err();
     assert!(
-        matches!(
-            err,
-            VolumetricError::DegeneratePlane(_) | VolumetricError::Geometry(_)
-        ),
+        matches!(err, Error::DegeneratePlane(_) | Error::Geometry(_)),
         "{err}"
     );
 }
