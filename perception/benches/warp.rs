@@ -12,14 +12,16 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hrc_perception::ImageView;
-use hrc_perception::image::load_rgb;
 use hrc_perception::mediapipe::{
-    Border, HAND_INPUT_SIZE, PALM_INPUT_SIZE, POSE_INPUT_SIZE, Roi, default_cache_dir,
-    image_to_tensor,
+    Border, HAND_INPUT_SIZE, PALM_INPUT_SIZE, POSE_INPUT_SIZE, Roi, image_to_tensor,
 };
+use hrc_perception::view::load_rgb;
+
+#[path = "../tests/support/mod.rs"]
+mod support;
 
 fn warp(c: &mut Criterion) {
-    let path = default_cache_dir().join("images/messi5.png");
+    let path = support::project_cache_dir().join("images/messi5.png");
     let img = load_rgb(&path).unwrap_or_else(|e| {
         panic!(
             "{e}: run perception/reference/mediapipe/convert.sh first (or set \

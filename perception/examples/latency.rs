@@ -167,7 +167,7 @@ fn python_run(a: &Args, model: &Path, name: &str, shape: &[usize], tensor: &[f32
 
 fn main() -> Res<()> {
     let a = parse()?;
-    let img = hrc_perception::image::load_rgb(&a.image)?;
+    let img = hrc_perception::view::load_rgb(&a.image)?;
     let view = ImageView::from_rgb_image(&img)?;
     let options = ModelOptions {
         threads: a.threads,

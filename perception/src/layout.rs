@@ -2,7 +2,7 @@
 //! BODY_25 (OpenPose), and conversions between them, so whichever model
 //! perception runs, the OWAS crate gets the layout it reads.
 
-use crate::error::{PerceptionError, Result};
+use crate::error::{Error, Result};
 
 /// A keypoint layout.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -246,16 +246,10 @@ impl Layout {
         }
     }
 
-    /// The number of joints.
+    /// The number of joints (17, 33 or 25).
     #[must_use]
-    pub fn len(self) -> usize {
+    pub fn joint_count(self) -> usize {
         self.names().len()
-    }
-
-    /// Always false (no layout is empty); present for `len`'s sake.
-    #[must_use]
-    pub fn is_empty(self) -> bool {
-        false
     }
 
     /// The index of a joint by name.
@@ -356,15 +350,15 @@ impl Layout {
         joints: &[Option<T>],
         mid: impl Fn(T, T) -> T,
     ) -> Result<Vec<Option<T>>> {
-        if joints.len() != self.len() {
-            return Err(PerceptionError::Parameter {
+        if joints.len() != self.joint_count() {
+            return Err(Error::Parameter {
                 name: "joints",
                 value: joints.len().to_string(),
                 why: "must have as many joints as the source layout",
             });
         }
         let at = |i: usize| joints.get(i).copied().flatten();
-        Ok((0..to.len())
+        Ok((0..to.joint_count())
             .map(|j| match self.source(to, j) {
                 Source::One(i) => at(i),
                 Source::Mid(a, b) => at(a).zip(at(b)).map(|(p, q)| mid(p, q)),

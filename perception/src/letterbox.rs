@@ -13,8 +13,8 @@
 //! (`((s0 >> 4) * b0 >> 16) + ((s1 >> 4) * b1 >> 16)`, then `(v + 2) >> 2`);
 //! and an exact halving in both directions as OpenCV's 2 x 2 area average.
 
-use crate::error::{PerceptionError, Result};
-use crate::image::{ImageView, PixelFormat};
+use crate::error::{Error, Result};
+use crate::view::{ImageView, PixelFormat};
 
 /// The grey ultralytics pads with (`LetterBox(padding_value=114)`).
 pub const PAD_VALUE: u8 = 114;
@@ -48,7 +48,7 @@ impl LetterboxGeometry {
     /// An empty source or destination.
     pub fn new(src: [usize; 2], dst: [usize; 2]) -> Result<Self> {
         if src.contains(&0) || dst.contains(&0) {
-            return Err(PerceptionError::Parameter {
+            return Err(Error::Parameter {
                 name: "letterbox size",
                 value: format!("{src:?} -> {dst:?}"),
                 why: "must not be empty",
@@ -416,7 +416,7 @@ pub fn letterbox_into_tensor(
     let plane = w * h;
     // Checked here, so the splits below are in bounds.
     if out.len() != 3 * plane {
-        return Err(PerceptionError::Buffer {
+        return Err(Error::Buffer {
             what: "model input",
             message: format!(
                 "{} floats, but 3 x {w} x {h} = {} are needed",

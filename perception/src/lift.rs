@@ -9,7 +9,8 @@
 //! `hrc-volumetric`; leaf crates do not depend on each other, so each keeps
 //! its copy and each is tested against the same pyrealsense2 fixtures.
 
-use crate::error::{PerceptionError, Result};
+use crate::error::{Error, Result};
+use crate::view::DepthView;
 
 /// The lens model, as librealsense names it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -52,14 +53,14 @@ impl Intrinsics {
     /// non-finite principal point or coefficient.
     pub fn validate(&self) -> Result<()> {
         let bad = |name, value: f32, why| {
-            Err(PerceptionError::Parameter {
+            Err(Error::Parameter {
                 name,
                 value: value.to_string(),
                 why,
             })
         };
         if self.width == 0 || self.height == 0 {
-            return Err(PerceptionError::Parameter {
+            return Err(Error::Parameter {
                 name: "intrinsics size",
                 value: format!("{}x{}", self.width, self.height),
                 why: "must not be empty",
@@ -124,90 +125,6 @@ impl Intrinsics {
     pub fn deproject(&self, pixel: [f32; 2], depth_m: f32) -> [f32; 3] {
         let [x, y] = self.undistort(pixel);
         [depth_m * x, depth_m * y, depth_m]
-    }
-}
-
-/// A borrowed z16 depth image aligned to the colour image.
-#[derive(Clone, Copy, Debug)]
-pub struct DepthView<'a> {
-    data: &'a [u16],
-    width: usize,
-    height: usize,
-    stride: usize,
-    depth_scale_m: f32,
-}
-
-impl<'a> DepthView<'a> {
-    /// `height` rows of `width` z16 values, rows `stride` values apart, one
-    /// unit being `depth_scale_m` metres (0.001 on a D435). 0 means no depth.
-    ///
-    /// # Errors
-    /// An empty image, a short stride or buffer, a bad depth scale.
-    pub fn new(
-        data: &'a [u16],
-        width: usize,
-        height: usize,
-        stride: usize,
-        depth_scale_m: f32,
-    ) -> Result<Self> {
-        let what = "z16 depth";
-        if width == 0 || height == 0 {
-            return Err(PerceptionError::Buffer {
-                what,
-                message: format!("{width} x {height} is empty"),
-            });
-        }
-        if stride < width {
-            return Err(PerceptionError::Buffer {
-                what,
-                message: format!("stride {stride} < width {width}"),
-            });
-        }
-        let need = stride * (height - 1) + width;
-        if data.len() < need {
-            return Err(PerceptionError::Buffer {
-                what,
-                message: format!(
-                    "{} values, but {height} rows of {width} with stride {stride} need {need}",
-                    data.len()
-                ),
-            });
-        }
-        if !(depth_scale_m.is_finite() && depth_scale_m > 0.0) {
-            return Err(PerceptionError::Parameter {
-                name: "depth_scale_m",
-                value: depth_scale_m.to_string(),
-                why: "must be positive and finite",
-            });
-        }
-        Ok(Self {
-            data,
-            width,
-            height,
-            stride,
-            depth_scale_m,
-        })
-    }
-
-    /// Width in pixels.
-    #[must_use]
-    pub fn width(&self) -> usize {
-        self.width
-    }
-
-    /// Height in pixels.
-    #[must_use]
-    pub fn height(&self) -> usize {
-        self.height
-    }
-
-    /// The raw value at `(x, y)` (0 outside).
-    #[must_use]
-    pub fn raw(&self, x: usize, y: usize) -> u16 {
-        if x >= self.width || y >= self.height {
-            return 0;
-        }
-        self.data.get(y * self.stride + x).copied().unwrap_or(0)
     }
 }
 
@@ -305,7 +222,7 @@ impl WorldFromCamera {
             .chain(translation_m.iter())
             .any(|v| !v.is_finite())
         {
-            return Err(PerceptionError::Parameter {
+            return Err(Error::Parameter {
                 name: "world_from_camera",
                 value: format!("{r:?} {translation_m:?}"),
                 why: "must be finite",
@@ -322,7 +239,7 @@ impl WorldFromCamera {
                     .sum();
                 let want = if i == j { 1.0 } else { 0.0 };
                 if (dot - want).abs() > 1e-4 {
-                    return Err(PerceptionError::Parameter {
+                    return Err(Error::Parameter {
                         name: "world_from_camera.rotation",
                         value: format!("{r:?}"),
                         why: "must be orthonormal",
@@ -334,7 +251,7 @@ impl WorldFromCamera {
             - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
             + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
         if (det - 1.0).abs() > 1e-4 {
-            return Err(PerceptionError::Parameter {
+            return Err(Error::Parameter {
                 name: "world_from_camera.rotation",
                 value: format!("det {det}"),
                 why: "must be a rotation (det +1), not a reflection",
@@ -401,21 +318,21 @@ impl Lifter {
     ) -> Result<Self> {
         intrinsics.validate()?;
         if config.min_valid == 0 {
-            return Err(PerceptionError::Parameter {
+            return Err(Error::Parameter {
                 name: "min_valid",
                 value: "0".into(),
                 why: "must be at least 1",
             });
         }
         if !(config.inlier_tolerance_m.is_finite() && config.inlier_tolerance_m > 0.0) {
-            return Err(PerceptionError::Parameter {
+            return Err(Error::Parameter {
                 name: "inlier_tolerance_m",
                 value: config.inlier_tolerance_m.to_string(),
                 why: "must be positive",
             });
         }
         if !(config.range_m[0] >= 0.0 && config.range_m[1] > config.range_m[0]) {
-            return Err(PerceptionError::Parameter {
+            return Err(Error::Parameter {
                 name: "range_m",
                 value: format!("{:?}", config.range_m),
                 why: "must be [near, far] with 0 <= near < far",
@@ -534,7 +451,7 @@ impl Lifter {
         if depth.width != self.intrinsics.width as usize
             || depth.height != self.intrinsics.height as usize
         {
-            return Err(PerceptionError::Buffer {
+            return Err(Error::Buffer {
                 what: "z16 depth",
                 message: format!(
                     "{} x {} but the intrinsics are {} x {} (depth must be aligned to colour)",

@@ -32,7 +32,7 @@
 
 use std::ops::Range;
 
-use crate::error::{PerceptionError, Result};
+use crate::error::{Error, Result};
 use crate::letterbox::{LetterboxGeometry, py_round};
 use crate::rle::Mask;
 
@@ -74,7 +74,7 @@ impl Protos<'_> {
             || self.width == 0
             || self.data.len() != self.channels * self.height * self.width
         {
-            return Err(PerceptionError::Output {
+            return Err(Error::Output {
                 output: "output1".into(),
                 message: format!(
                     "{} values, expected {} prototypes x {} x {} (none of them 0)",
@@ -150,7 +150,7 @@ pub fn upsample_bilinear(
     scale_factor: Option<f64>,
 ) -> Result<Vec<f32>> {
     if w == 0 || h == 0 || out_w == 0 || out_h == 0 || src.len() != w * h {
-        return Err(PerceptionError::Parameter {
+        return Err(Error::Parameter {
             name: "upsample_bilinear input",
             value: format!("{} values, {w} x {h} -> {out_w} x {out_h}", src.len()),
             why: "must hold w * h values and no size may be 0",

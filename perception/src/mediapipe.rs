@@ -28,7 +28,7 @@
 //! )?;
 //! assert_eq!(padding.left, 0.0); // the ROI is square: no letterbox
 //! assert!((input[0] - 128.0 / 255.0).abs() < 1e-6);
-//! # Ok::<(), hrc_perception::PerceptionError>(())
+//! # Ok::<(), hrc_perception::Error>(())
 //! ```
 //!
 //! With the models (feature `onnx`; `convert.sh` made them), tracking one
@@ -43,7 +43,7 @@
 //!
 //! let path = MediaPipeModel::PoseLandmarkFull.path_in(&default_cache_dir());
 //! let pose = PoseLandmarker::load(path, &ModelOptions::default())?;
-//! let frame = hrc_perception::image::load_rgb("frame.png")?;
+//! let frame = hrc_perception::view::load_rgb("frame.png")?;
 //! let image = ImageView::from_rgb_image(&frame)?;
 //! let mut roi = Roi::FULL_FRAME;
 //! let p = pose.detect(&image, &roi)?;
@@ -106,6 +106,7 @@ pub use hand::{
     Handedness, decode_hand, hand_roi_from_landmarks,
 };
 #[cfg(feature = "onnx")]
+#[cfg_attr(docsrs, doc(cfg(feature = "onnx")))]
 pub use models::{HandLandmarker, PalmDetector, PoseLandmarker};
 pub use palm::{
     PALM_MIN_SCORE, PALM_NMS_IOU, PALM_NUM_ANCHORS, PALM_NUM_COORDS, PALM_NUM_KEYPOINTS,
@@ -126,17 +127,43 @@ pub const HAND_INPUT_SIZE: usize = 224;
 /// Side of `palm_detection_full` / `_lite`'s square input (`[1, 192, 192, 3]`).
 pub const PALM_INPUT_SIZE: usize = 192;
 
-/// The environment variable that overrides [`default_cache_dir`].
+/// The environment variable that names the model cache explicitly (see
+/// [`default_cache_dir`]).
 pub const CACHE_ENV: &str = "HRC_PERCEPTION_CACHE";
 
-/// Where `convert.sh` puts its output: `$HRC_PERCEPTION_CACHE` if set, else
-/// `.cache/hrc-perception` in the workspace this crate was built in. The
-/// models are in its `models/` folder ([`MediaPipeModel::path_in`]).
+/// The folder under the user's cache folder that holds this crate's cache.
+pub const CACHE_FOLDER: &str = "hrc-perception";
+
+/// Where the converted models are looked for by default (they are in its
+/// `models/` folder, [`MediaPipeModel::path_in`]):
+///
+/// 1. `$HRC_PERCEPTION_CACHE`, when set and not empty;
+/// 2. else the user's cache folder (the XDG base directory rule):
+///    `$XDG_CACHE_HOME/hrc-perception` when `XDG_CACHE_HOME` is an absolute
+///    path, else `$HOME/.cache/hrc-perception`;
+/// 3. else (no home folder) `.cache/hrc-perception` in the current folder.
+///
+/// `convert.sh` writes to `$HRC_PERCEPTION_CACHE`, else to the development
+/// checkout's git-ignored `.cache/hrc-perception`; the crate's own tests,
+/// benches and examples read that same folder. To use models converted into
+/// a checkout from another program, set `HRC_PERCEPTION_CACHE` to it, or
+/// pass the folder to [`MediaPipeModel::path_in`] directly.
 #[must_use]
 pub fn default_cache_dir() -> std::path::PathBuf {
-    match std::env::var_os(CACHE_ENV) {
-        Some(p) if !p.is_empty() => p.into(),
-        _ => std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../.cache/hrc-perception"),
+    let var = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty());
+    if let Some(p) = var(CACHE_ENV) {
+        return p.into();
+    }
+    if let Some(xdg) = var("XDG_CACHE_HOME").map(std::path::PathBuf::from)
+        && xdg.is_absolute()
+    {
+        return xdg.join(CACHE_FOLDER);
+    }
+    match var("HOME") {
+        Some(home) => std::path::Path::new(&home)
+            .join(".cache")
+            .join(CACHE_FOLDER),
+        None => std::path::Path::new(".cache").join(CACHE_FOLDER),
     }
 }
 
@@ -214,12 +241,10 @@ impl Landmark {
 
 /// `x` as `f32` from an output buffer, or an error naming the output.
 pub(crate) fn at(data: &[f32], i: usize, output: &str) -> crate::Result<f32> {
-    data.get(i)
-        .copied()
-        .ok_or_else(|| crate::PerceptionError::Output {
-            output: output.to_owned(),
-            message: format!("index {i} out of {} values", data.len()),
-        })
+    data.get(i).copied().ok_or_else(|| crate::Error::Output {
+        output: output.to_owned(),
+        message: format!("index {i} out of {} values", data.len()),
+    })
 }
 
 /// Checks that an output has `n` values.
@@ -227,7 +252,7 @@ pub(crate) fn expect_len(data: &[f32], n: usize, output: &str, what: &str) -> cr
     if data.len() == n {
         Ok(())
     } else {
-        Err(crate::PerceptionError::Output {
+        Err(crate::Error::Output {
             output: output.to_owned(),
             message: format!("expected {n} values ({what}), got {}", data.len()),
         })
@@ -242,7 +267,7 @@ pub(crate) fn sigmoid(x: f32) -> f32 {
 /// Checks an image size for the decoders.
 pub(crate) fn check_image_size(image_w: usize, image_h: usize) -> crate::Result<()> {
     if image_w == 0 || image_h == 0 {
-        return Err(crate::PerceptionError::Parameter {
+        return Err(crate::Error::Parameter {
             name: "image size",
             value: format!("{image_w} x {image_h}"),
             why: "must not be empty",

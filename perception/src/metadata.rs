@@ -6,10 +6,10 @@
 //! reject anything else with the offending text, so a model exported by a
 //! different tool fails loudly instead of getting wrong class names.
 
-use crate::error::{PerceptionError, Result};
+use crate::error::{Error, Result};
 
-fn bad(key: &str, text: &str, why: &str) -> PerceptionError {
-    PerceptionError::Output {
+fn bad(key: &str, text: &str, why: &str) -> Error {
+    Error::Output {
         output: format!("metadata '{key}'"),
         message: format!("{why} in {text:?}"),
     }

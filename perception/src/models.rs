@@ -15,7 +15,7 @@
 //!   chunks of that batch; a dynamic one on the whole batch at once.
 //! - **SlowOnly** (mmaction2, exported with `tools/deployment/pytorch2onnx`
 //!   or `mmdeploy`): input `[N, views, 3, 8, 224, 224]` (see
-//!   [`crate::action`] for the preprocessing), output logits
+//!   [`crate::slowonly`] for the preprocessing), output logits
 //!   `[N * views, classes]`. Labels: a file next to the model with the same
 //!   stem and `.txt` (`slowonly.onnx` -> `slowonly.txt`), else `labels.txt`
 //!   in the same folder, else the metadata `classes` (a JSON list).
@@ -24,13 +24,13 @@ use std::path::Path;
 use std::sync::Mutex;
 use std::time::Instant;
 
-use crate::action::{self, CLIP_LEN, CROP};
-use crate::error::{PerceptionError, Result};
-use crate::image::ImageView;
+use crate::error::{Error, Result};
 use crate::letterbox::{LetterboxGeometry, letterbox_into_tensor};
 use crate::mask::Protos;
 use crate::metadata::{parse_names, parse_usize_list};
 use crate::onnx::{Model, ModelOptions, Output};
+use crate::slowonly::{self, CLIP_LEN, CROP};
+use crate::view::ImageView;
 use crate::yolo::{Detection, PostprocessConfig, RawOutput, YoloTask, postprocess};
 
 /// Where the time of one call went, in seconds.
@@ -56,8 +56,8 @@ impl Timings {
     }
 }
 
-fn output_err(model: &Model, message: String) -> PerceptionError {
-    PerceptionError::Output {
+fn output_err(model: &Model, message: String) -> Error {
+    Error::Output {
         output: model.path().display().to_string(),
         message,
     }
@@ -267,9 +267,8 @@ impl Yolo {
     ) -> Result<(Vec<Vec<Detection>>, Timings)> {
         let mut timings = Timings::default();
         let mut all = Vec::with_capacity(images.len());
-        let mut input = self.input.lock().map_err(|_| PerceptionError::Runtime {
-            context: self.model.path().display().to_string(),
-            message: "a previous call panicked".into(),
+        let mut input = self.input.lock().map_err(|_| Error::Poisoned {
+            model: self.model.path().to_owned(),
         })?;
         let chunk = self.batch.unwrap_or(images.len().max(1));
         for group in images.chunks(chunk) {
@@ -421,12 +420,12 @@ impl SlowOnly {
     fn find_labels(path: &Path, model: &Model) -> Result<Vec<String>> {
         let same_stem = path.with_extension("txt");
         if same_stem.is_file() {
-            return action::read_labels(same_stem);
+            return slowonly::read_labels(same_stem);
         }
         if let Some(dir) = path.parent() {
             let l = dir.join("labels.txt");
             if l.is_file() {
-                return action::read_labels(l);
+                return slowonly::read_labels(l);
             }
         }
         if let Some(text) = model.metadata("classes") {
@@ -459,7 +458,7 @@ impl SlowOnly {
     }
 
     /// Scores clips: `clips` holds `n` clips of `views` views each, every
-    /// view `[3, 8, 224, 224]` as [`crate::action::clip_tensor`] makes it,
+    /// view `[3, 8, 224, 224]` as [`crate::slowonly::clip_tensor`] makes it,
     /// back to back (`n * views * 3 * 8 * 224 * 224` floats).
     ///
     /// # Errors
@@ -468,7 +467,7 @@ impl SlowOnly {
     pub fn classify(&self, clips: &[f32], views: usize) -> Result<Vec<ActionScores>> {
         let per_view = 3 * CLIP_LEN * CROP * CROP;
         if views == 0 || clips.is_empty() || !clips.len().is_multiple_of(views * per_view) {
-            return Err(PerceptionError::Buffer {
+            return Err(Error::Buffer {
                 what: "clips",
                 message: format!(
                     "{} floats are not whole clips of {views} views x 3 x 8 x 224 x 224",
@@ -495,7 +494,7 @@ impl SlowOnly {
                 ),
             ));
         }
-        Ok(action::scores(&logits.data, views, self.labels.len())?
+        Ok(slowonly::scores(&logits.data, views, self.labels.len())?
             .into_iter()
             .map(|scores| {
                 let best = scores

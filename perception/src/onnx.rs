@@ -20,12 +20,12 @@ use ort::session::Session;
 use ort::session::builder::GraphOptimizationLevel;
 use ort::value::TensorRef;
 
-use crate::error::{PerceptionError, Result};
+use crate::error::{Error, Result};
 
-fn runtime_err(context: impl Into<String>, e: impl std::fmt::Display) -> PerceptionError {
-    PerceptionError::Runtime {
+fn runtime_err(context: impl Into<String>, source: impl Into<ort::Error>) -> Error {
+    Error::Runtime {
         context: context.into(),
-        message: e.to_string(),
+        source: source.into(),
     }
 }
 
@@ -60,7 +60,7 @@ pub fn find_library() -> Result<PathBuf> {
             }
         }
     }
-    Err(PerceptionError::RuntimeNotFound {
+    Err(Error::RuntimeNotFound {
         tried: tried.join("; "),
     })
 }
@@ -93,27 +93,37 @@ fn library_in_venv(venv: &Path) -> Option<PathBuf> {
     None
 }
 
-static ENVIRONMENT: OnceLock<std::result::Result<ort::environment::Environment, String>> =
-    OnceLock::new();
+static ENVIRONMENT: OnceLock<ort::environment::Environment> = OnceLock::new();
+/// Held while the environment is being created, so only one thread loads the library.
+static CREATING: Mutex<()> = Mutex::new(());
 
 /// The process's ONNX Runtime environment, loading the library on first use.
+/// A failed attempt is not remembered: the next call looks again (after
+/// `ORT_DYLIB_PATH` was set, for instance).
 ///
 /// # Errors
 /// The library is missing or cannot be loaded (too old, not ONNX Runtime).
 pub fn environment() -> Result<&'static ort::environment::Environment> {
-    let r = ENVIRONMENT.get_or_init(|| {
-        let path = find_library().map_err(|e| e.to_string())?;
-        let builder = ort::init_from(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        builder
-            .with_name("hrc-perception")
-            .with_telemetry(false)
-            .build()
-            .map_err(|e| format!("{}: {e}", path.display()))
-    });
-    r.as_ref().map_err(|m| PerceptionError::Runtime {
-        context: "loading ONNX Runtime".into(),
-        message: m.clone(),
-    })
+    if let Some(env) = ENVIRONMENT.get() {
+        return Ok(env);
+    }
+    // A panic while creating leaves nothing half-made behind: the lock only
+    // orders the attempts.
+    let _creating = CREATING
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if let Some(env) = ENVIRONMENT.get() {
+        return Ok(env);
+    }
+    let path = find_library()?;
+    let context = || format!("loading {}", path.display());
+    let env = ort::init_from(&path)
+        .map_err(Error::RuntimeLoad)?
+        .with_name("hrc-perception")
+        .with_telemetry(false)
+        .build()
+        .map_err(|e| runtime_err(context(), e))?;
+    Ok(ENVIRONMENT.get_or_init(|| env))
 }
 
 /// Where a model runs.
@@ -125,9 +135,11 @@ pub enum Device {
     /// CUDA on GPU `n` (feature `cuda`); falls back to the CPU when the
     /// runtime has no CUDA.
     #[cfg(feature = "cuda")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "cuda")))]
     Cuda(i32),
     /// TensorRT on GPU `n`, then CUDA, then the CPU (feature `tensorrt`).
     #[cfg(feature = "tensorrt")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "tensorrt")))]
     TensorRt(i32),
 }
 
@@ -177,10 +189,10 @@ impl Model {
     /// ONNX Runtime is missing, or the file is not a model it can load.
     pub fn load(path: impl AsRef<Path>, options: &ModelOptions) -> Result<Self> {
         let path = path.as_ref().to_owned();
-        let ctx = path.display().to_string();
+        let ctx = format!("loading {}", path.display());
         let env = environment()?;
         let e = |e: ort::Error<ort::session::builder::SessionBuilder>| {
-            runtime_err(&ctx, ort::Error::<()>::from(e))
+            runtime_err(ctx.as_str(), ort::Error::<()>::from(e))
         };
         let mut b = Session::builder(env).map_err(|x| runtime_err(&ctx, x))?;
         b = b
@@ -276,7 +288,7 @@ impl Model {
         for (name, shape, data) in inputs {
             let n: usize = shape.iter().product();
             if n != data.len() {
-                return Err(PerceptionError::Buffer {
+                return Err(Error::Buffer {
                     what: "model input",
                     message: format!(
                         "'{name}': shape {shape:?} needs {n} values, got {}",
@@ -288,10 +300,9 @@ impl Model {
                 .map_err(|e| runtime_err(ctx(), e))?;
             values.push((name.to_string(), t));
         }
-        let mut session = self
-            .session
-            .lock()
-            .map_err(|_| runtime_err(ctx(), "a previous run panicked"))?;
+        let mut session = self.session.lock().map_err(|_| Error::Poisoned {
+            model: self.path.clone(),
+        })?;
         let outputs = session
             .run(
                 values

@@ -6,7 +6,7 @@
 //! count (after the third, minus the count two before) in a LEB128-like code
 //! of 5 bits per character, offset by 48.
 
-use crate::error::{PerceptionError, Result};
+use crate::error::{Error, Result};
 
 /// A binary mask, row-major, one byte (0 or 1) per pixel.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -107,7 +107,7 @@ impl Rle {
     pub fn to_mask(&self) -> Result<Mask> {
         let total: u64 = self.counts.iter().map(|c| u64::from(*c)).sum();
         if total != (self.width * self.height) as u64 {
-            return Err(PerceptionError::Parameter {
+            return Err(Error::Parameter {
                 name: "rle.counts",
                 value: total.to_string(),
                 why: "the run lengths must add up to width * height",
@@ -164,14 +164,14 @@ impl Rle {
             let mut k = 0u32;
             loop {
                 let Some(&b) = bytes.get(p) else {
-                    return Err(PerceptionError::Parameter {
+                    return Err(Error::Parameter {
                         name: "rle string",
                         value: s.to_owned(),
                         why: "ends inside a count",
                     });
                 };
                 if !(48..48 + 64).contains(&b) {
-                    return Err(PerceptionError::Parameter {
+                    return Err(Error::Parameter {
                         name: "rle string",
                         value: s.to_owned(),
                         why: "has a character outside '0'..'o'",
@@ -193,7 +193,7 @@ impl Rle {
             if i > 2 {
                 x += i64::from(counts.get(i - 2).copied().unwrap_or(0));
             }
-            let c = u32::try_from(x).map_err(|_| PerceptionError::Parameter {
+            let c = u32::try_from(x).map_err(|_| Error::Parameter {
                 name: "rle string",
                 value: s.to_owned(),
                 why: "decodes to a negative or huge count",

@@ -41,12 +41,12 @@
 //!     assert_eq!(rec.push(k as f64 / 30.0, &joints)?, None);
 //! }
 //! assert_eq!(SkeletonAction::Carrying.label(), "carrying");
-//! # Ok::<(), hrc_perception::PerceptionError>(())
+//! # Ok::<(), hrc_perception::Error>(())
 //! ```
 
 use std::collections::VecDeque;
 
-use crate::error::{PerceptionError, Result};
+use crate::error::{Error, Result};
 use crate::layout::Layout;
 
 /// Trunk tilt from the vertical (mid-hip to mid-shoulder) at or beyond which the operator is
@@ -82,10 +82,10 @@ pub enum SkeletonAction {
 }
 
 impl SkeletonAction {
-    /// The three, in [`crate::action::PAPER_LABELS`] order.
+    /// The three, in [`crate::slowonly::PAPER_LABELS`] order.
     pub const ALL: [Self; 3] = [Self::Lifting, Self::Carrying, Self::Repositioning];
 
-    /// The label, as in [`crate::action::PAPER_LABELS`].
+    /// The label, as in [`crate::slowonly::PAPER_LABELS`].
     #[must_use]
     pub const fn label(self) -> &'static str {
         match self {
@@ -95,7 +95,7 @@ impl SkeletonAction {
         }
     }
 
-    /// Index into [`crate::action::PAPER_LABELS`].
+    /// Index into [`crate::slowonly::PAPER_LABELS`].
     #[must_use]
     pub const fn index(self) -> usize {
         match self {
@@ -180,13 +180,11 @@ impl SkeletonActionRecognizer {
     /// three built-in layouts).
     pub fn new(layout: Layout) -> Result<Self> {
         let at = |name: &str| {
-            layout
-                .index(name)
-                .ok_or_else(|| PerceptionError::Parameter {
-                    name: "layout",
-                    value: format!("{layout:?}"),
-                    why: "lacks a shoulder, hip, knee, ankle or wrist",
-                })
+            layout.index(name).ok_or_else(|| Error::Parameter {
+                name: "layout",
+                value: format!("{layout:?}"),
+                why: "lacks a shoulder, hip, knee, ankle or wrist",
+            })
         };
         Ok(Self {
             layout,
@@ -270,7 +268,7 @@ impl SkeletonActionRecognizer {
         joints: &[Option<V3>],
     ) -> Result<Option<SkeletonAction>> {
         if !timestamp_s.is_finite() || self.last_s.is_some_and(|p| timestamp_s <= p) {
-            return Err(PerceptionError::Parameter {
+            return Err(Error::Parameter {
                 name: "timestamp_s",
                 value: format!("{timestamp_s} (previous {:?})", self.last_s),
                 why: "must be finite and after the previous frame's",

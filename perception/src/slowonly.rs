@@ -11,9 +11,9 @@
 //! Scores are the softmax of each view's logits averaged over the views
 //! (`average_clips='prob'`).
 
-use crate::error::{PerceptionError, Result};
-use crate::image::ImageView;
+use crate::error::{Error, Result};
 use crate::letterbox::resize_linear;
+use crate::view::ImageView;
 
 /// ImageNet mean on RGB 0-255, as mmaction2 configs write it.
 pub const MEAN_RGB: [f32; 3] = [123.675, 116.28, 103.53];
@@ -49,7 +49,7 @@ pub fn rescaled_size(w: usize, h: usize, short: usize) -> [usize; 2] {
 pub fn preprocess_frame(img: &ImageView<'_>) -> Result<Frame> {
     let [w, h] = rescaled_size(img.width(), img.height(), SHORT_SIDE);
     if w < CROP || h < CROP {
-        return Err(PerceptionError::Parameter {
+        return Err(Error::Parameter {
             name: "frame size",
             value: format!("{}x{}", img.width(), img.height()),
             why: "is smaller than the 224 x 224 crop after resizing",
@@ -174,7 +174,7 @@ pub fn test_mode_indices(total_frames: usize, num_clips: usize) -> Vec<Vec<usize
 /// The logits are not `n * views * classes` long.
 pub fn scores(logits: &[f32], views: usize, classes: usize) -> Result<Vec<Vec<f32>>> {
     if views == 0 || classes == 0 || !logits.len().is_multiple_of(views * classes) {
-        return Err(PerceptionError::Output {
+        return Err(Error::Output {
             output: "cls_score".into(),
             message: format!(
                 "{} logits do not split into views of {views} x {classes} classes",
@@ -205,9 +205,9 @@ pub fn scores(logits: &[f32], views: usize, classes: usize) -> Result<Vec<Vec<f3
 /// The file cannot be read or has no labels.
 pub fn read_labels(path: impl AsRef<std::path::Path>) -> Result<Vec<String>> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|e| PerceptionError::Image {
-        path: path.display().to_string(),
-        message: e.to_string(),
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
     })?;
     let labels: Vec<String> = text
         .lines()
@@ -216,9 +216,8 @@ pub fn read_labels(path: impl AsRef<std::path::Path>) -> Result<Vec<String>> {
         .map(str::to_owned)
         .collect();
     if labels.is_empty() {
-        return Err(PerceptionError::Image {
-            path: path.display().to_string(),
-            message: "no labels".into(),
+        return Err(Error::NoLabels {
+            path: path.to_owned(),
         });
     }
     Ok(labels)

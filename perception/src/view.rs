@@ -1,7 +1,7 @@
-//! Borrowed colour images: RGB8 or BGR8 rows with a stride, from raw camera
-//! buffers or from the `image` crate.
+//! Borrowed camera images: colour (RGB8 or BGR8 rows with a stride, from raw
+//! camera buffers or from the `image` crate) and z16 depth aligned to it.
 
-use crate::error::{PerceptionError, Result};
+use crate::error::{Error, Result};
 
 /// The channel order of an 8-bit, 3-channel image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -39,19 +39,17 @@ impl<'a> ImageView<'a> {
             PixelFormat::Bgr8 => "BGR8 image",
         };
         if width == 0 || height == 0 {
-            return Err(PerceptionError::Buffer {
+            return Err(Error::Buffer {
                 what,
                 message: format!("{width} x {height} is empty"),
             });
         }
-        let row = width
-            .checked_mul(3)
-            .ok_or_else(|| PerceptionError::Buffer {
-                what,
-                message: format!("a width of {width} overflows"),
-            })?;
+        let row = width.checked_mul(3).ok_or_else(|| Error::Buffer {
+            what,
+            message: format!("a width of {width} overflows"),
+        })?;
         if stride < row {
-            return Err(PerceptionError::Buffer {
+            return Err(Error::Buffer {
                 what,
                 message: format!(
                     "stride {stride} is shorter than a row of {width} pixels ({row} bytes)"
@@ -61,12 +59,12 @@ impl<'a> ImageView<'a> {
         let need = stride
             .checked_mul(height - 1)
             .and_then(|v| v.checked_add(row))
-            .ok_or_else(|| PerceptionError::Buffer {
+            .ok_or_else(|| Error::Buffer {
                 what,
                 message: "size overflows".into(),
             })?;
         if data.len() < need {
-            return Err(PerceptionError::Buffer {
+            return Err(Error::Buffer {
                 what,
                 message: format!(
                     "{} bytes, but {height} rows of {width} pixels with stride {stride} need {need}",
@@ -172,6 +170,90 @@ impl<'a> ImageView<'a> {
     }
 }
 
+/// A borrowed z16 depth image aligned to the colour image.
+#[derive(Clone, Copy, Debug)]
+pub struct DepthView<'a> {
+    pub(crate) data: &'a [u16],
+    pub(crate) width: usize,
+    pub(crate) height: usize,
+    pub(crate) stride: usize,
+    pub(crate) depth_scale_m: f32,
+}
+
+impl<'a> DepthView<'a> {
+    /// `height` rows of `width` z16 values, rows `stride` values apart, one
+    /// unit being `depth_scale_m` metres (0.001 on a D435). 0 means no depth.
+    ///
+    /// # Errors
+    /// An empty image, a short stride or buffer, a bad depth scale.
+    pub fn new(
+        data: &'a [u16],
+        width: usize,
+        height: usize,
+        stride: usize,
+        depth_scale_m: f32,
+    ) -> Result<Self> {
+        let what = "z16 depth";
+        if width == 0 || height == 0 {
+            return Err(Error::Buffer {
+                what,
+                message: format!("{width} x {height} is empty"),
+            });
+        }
+        if stride < width {
+            return Err(Error::Buffer {
+                what,
+                message: format!("stride {stride} < width {width}"),
+            });
+        }
+        let need = stride * (height - 1) + width;
+        if data.len() < need {
+            return Err(Error::Buffer {
+                what,
+                message: format!(
+                    "{} values, but {height} rows of {width} with stride {stride} need {need}",
+                    data.len()
+                ),
+            });
+        }
+        if !(depth_scale_m.is_finite() && depth_scale_m > 0.0) {
+            return Err(Error::Parameter {
+                name: "depth_scale_m",
+                value: depth_scale_m.to_string(),
+                why: "must be positive and finite",
+            });
+        }
+        Ok(Self {
+            data,
+            width,
+            height,
+            stride,
+            depth_scale_m,
+        })
+    }
+
+    /// Width in pixels.
+    #[must_use]
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height in pixels.
+    #[must_use]
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// The raw value at `(x, y)` (0 outside).
+    #[must_use]
+    pub fn raw(&self, x: usize, y: usize) -> u16 {
+        if x >= self.width || y >= self.height {
+            return 0;
+        }
+        self.data.get(y * self.stride + x).copied().unwrap_or(0)
+    }
+}
+
 /// Reads a PNG or JPEG file as RGB8.
 ///
 /// # Errors
@@ -180,8 +262,8 @@ pub fn load_rgb(path: impl AsRef<std::path::Path>) -> Result<image::RgbImage> {
     let path = path.as_ref();
     image::open(path)
         .map(|i| i.to_rgb8())
-        .map_err(|e| PerceptionError::Image {
-            path: path.display().to_string(),
-            message: e.to_string(),
+        .map_err(|source| Error::Image {
+            path: path.to_owned(),
+            source,
         })
 }

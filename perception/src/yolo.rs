@@ -8,7 +8,7 @@
 //! Tested against fixtures made by the real ultralytics predictors
 //! (`tests/ultralytics.rs`, `reference/ultralytics/`).
 
-use crate::error::{PerceptionError, Result};
+use crate::error::{Error, Result};
 use crate::letterbox::LetterboxGeometry;
 use crate::mask::{MaskWindow, NativePlan, Protos, SparseMask, UpsamplePlan};
 
@@ -144,7 +144,7 @@ impl<'a> RawOutput<'a> {
     /// The slice is not `channels x anchors` long, or has fewer than 5 channels.
     pub fn new(data: &'a [f32], channels: usize, anchors: usize) -> Result<Self> {
         if channels < 5 || anchors == 0 || data.len() != channels * anchors {
-            return Err(PerceptionError::Output {
+            return Err(Error::Output {
                 output: "output0".into(),
                 message: format!(
                     "{} values, expected {channels} channels x {anchors} anchors (at least 5 channels)",
@@ -213,7 +213,7 @@ pub fn non_max_suppression(
     cfg: &NmsConfig,
 ) -> Result<Vec<RawDetection>> {
     if nc == 0 || 4 + nc > out.channels {
-        return Err(PerceptionError::Output {
+        return Err(Error::Output {
             output: "output0".into(),
             message: format!(
                 "{} channels cannot hold 4 box values and {nc} classes",
@@ -325,7 +325,7 @@ fn extra_channels(task: YoloTask, protos: Option<&Protos<'_>>) -> Result<usize> 
     match task {
         YoloTask::Detect => Ok(0),
         YoloTask::Segment => {
-            let p = protos.ok_or_else(|| PerceptionError::Output {
+            let p = protos.ok_or_else(|| Error::Output {
                 output: "output1".into(),
                 message: "a segmentation head needs its mask prototypes".into(),
             })?;
@@ -334,7 +334,7 @@ fn extra_channels(task: YoloTask, protos: Option<&Protos<'_>>) -> Result<usize> 
         }
         YoloTask::Pose { keypoints, dims } => {
             if dims != 2 && dims != 3 {
-                return Err(PerceptionError::Parameter {
+                return Err(Error::Parameter {
                     name: "pose keypoint dims",
                     value: dims.to_string(),
                     why: "must be 2 (x, y) or 3 (x, y, visibility)",
@@ -391,7 +391,7 @@ fn run(
 ) -> Result<Vec<(Detection, Option<SparseMask>)>> {
     let extra = extra_channels(task, protos)?;
     if nc == 0 || output0.channels() != 4 + nc + extra {
-        return Err(PerceptionError::Output {
+        return Err(Error::Output {
             output: "output0".into(),
             message: format!(
                 "{} channels, but {task:?} with {nc} classes needs 4 + {nc} + {extra}",

@@ -6,8 +6,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use hrc_perception::Rle;
-use hrc_perception::action::{MEAN_RGB, STD_RGB};
+use hrc_perception::slowonly::{MEAN_RGB, STD_RGB};
 use serde_json::Value;
+
+mod support;
 
 fn models(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -180,7 +182,7 @@ fn bad_input_is_an_error_that_names_it() {
 }
 
 fn cache(rel: &str) -> String {
-    let p = hrc_perception::mediapipe::default_cache_dir().join(rel);
+    let p = support::project_cache_dir().join(rel);
     assert!(
         p.is_file(),
         "{} is missing: run perception/reference/mediapipe/convert.sh",

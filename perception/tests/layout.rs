@@ -77,7 +77,7 @@ fn bones_join_the_joints_the_models_draw() {
         let mut seen = std::collections::HashSet::new();
         for &(a, b) in bones {
             assert!(
-                a < layout.len() && b < layout.len() && a != b,
+                a < layout.joint_count() && b < layout.joint_count() && a != b,
                 "{layout:?} {a}-{b}"
             );
             assert!(

@@ -13,15 +13,17 @@
 
 use std::path::{Path, PathBuf};
 
-use hrc_perception::image::{ImageView, PixelFormat, load_rgb};
 use hrc_perception::mediapipe::{
     Border, HandRawOutputs, Handedness, LetterboxPadding, PALM_NMS_IOU, PALM_NUM_ANCHORS,
     PALM_NUM_COORDS, PoseRawOutputs, RectTransform, Roi, TensorRoi, decode_hand,
-    decode_palm_candidates, decode_pose, default_cache_dir, image_to_tensor, normalize_radians,
-    palm_anchors, weighted_nms,
+    decode_palm_candidates, decode_pose, image_to_tensor, normalize_radians, palm_anchors,
+    weighted_nms,
 };
-use hrc_perception::{Layout, PerceptionError};
+use hrc_perception::view::{ImageView, PixelFormat, load_rgb};
+use hrc_perception::{Error, Layout};
 use serde_json::Value;
+
+mod support;
 
 /// Everything decoded must equal the reference to this (the bound).
 const TOL: f64 = 1e-4;
@@ -493,7 +495,7 @@ fn sha256_is_sha256() {
 }
 
 fn cache_image(name: &str) -> image::RgbImage {
-    let p: PathBuf = default_cache_dir()
+    let p: PathBuf = support::project_cache_dir()
         .join("images")
         .join(format!("{name}.png"));
     assert!(
@@ -718,7 +720,7 @@ fn bad_inputs_are_errors() {
     let mut t = vec![0f32; 10];
     assert!(matches!(
         image_to_tensor(&view, &Roi::FULL_FRAME, 4, 4, Border::Zero, &mut t),
-        Err(PerceptionError::Buffer { .. })
+        Err(Error::Buffer { .. })
     ));
     let mut t = vec![0f32; 48];
     let flat = Roi {
@@ -746,7 +748,7 @@ fn bad_inputs_are_errors() {
     };
     assert!(matches!(
         decode_pose(&raw, &tr, 64, 64),
-        Err(PerceptionError::Output { .. })
+        Err(Error::Output { .. })
     ));
     assert!(decode_palm_candidates(&[0.0; 18], &[0.0; 2], &palm_anchors()).is_err());
 }

@@ -19,13 +19,15 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use hrc_perception::ImageView;
-use hrc_perception::image::load_rgb;
 use hrc_perception::mediapipe::{
     HandLandmarker, HandLandmarks, Handedness, MediaPipeModel, PalmDetector, PoseLandmarker,
-    PoseLandmarks, Roi, default_cache_dir,
+    PoseLandmarks, Roi,
 };
 use hrc_perception::onnx::ModelOptions;
+use hrc_perception::view::load_rgb;
 use serde_json::Value;
+
+mod support;
 
 /// The issue's bound between our landmarks and Python onnxruntime's, on
 /// normalized coordinates, visibility, presence and world metres.
@@ -37,7 +39,7 @@ const PX_TOL: f64 = 1e-3;
 const SCRIPT: &str = "perception/reference/mediapipe/convert.sh";
 
 fn cached(rel: &str) -> PathBuf {
-    let p = default_cache_dir().join(rel);
+    let p = support::project_cache_dir().join(rel);
     assert!(
         p.is_file(),
         "missing {}: run {SCRIPT} first (it downloads the mediapipe 0.10.21 wheel from PyPI, \

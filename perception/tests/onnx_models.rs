@@ -183,9 +183,21 @@ fn yolo_models_match_onnxruntime_and_decode_to_the_planted_detections() {
 
 #[test]
 fn a_missing_runtime_error_says_how_to_install_it() {
-    let e = hrc_perception::PerceptionError::RuntimeNotFound { tried: "x".into() }.to_string();
+    let e = hrc_perception::Error::RuntimeNotFound { tried: "x".into() }.to_string();
     assert!(
         e.contains("pip install onnxruntime==1.32.0") && e.contains("ORT_DYLIB_PATH"),
         "{e}"
     );
+}
+
+#[test]
+fn models_are_send_and_sync() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<hrc_perception::onnx::Model>();
+    send_sync::<hrc_perception::models::Yolo>();
+    send_sync::<hrc_perception::models::SlowOnly>();
+    send_sync::<hrc_perception::mediapipe::PoseLandmarker>();
+    send_sync::<hrc_perception::mediapipe::HandLandmarker>();
+    send_sync::<hrc_perception::mediapipe::PalmDetector>();
+    send_sync::<hrc_perception::Error>();
 }

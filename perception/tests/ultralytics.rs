@@ -16,7 +16,7 @@ use hrc_perception::mask::{
 use hrc_perception::yolo::{
     Detection, NmsConfig, PostprocessConfig, RawOutput, YoloTask, non_max_suppression, postprocess,
 };
-use hrc_perception::{ImageView, Mask, PerceptionError, PixelFormat};
+use hrc_perception::{Error, ImageView, Mask, PixelFormat};
 use serde_json::Value;
 
 const ANCHORS: usize = 8400;
@@ -554,10 +554,7 @@ fn pose_keypoints_without_visibility() {
         &g,
         &PostprocessConfig::default(),
     );
-    assert!(
-        matches!(bad, Err(PerceptionError::Output { .. })),
-        "{bad:?}"
-    );
+    assert!(matches!(bad, Err(Error::Output { .. })), "{bad:?}");
     let three = postprocess(
         YoloTask::Pose {
             keypoints: 17,
@@ -818,12 +815,12 @@ fn inconsistent_shapes_are_errors() {
     let cfg = PostprocessConfig::default();
     // Segment needs its prototypes, and 4 + nc + 32 channels.
     let e = postprocess(YoloTask::Segment, r.nc, &out, None, &g, &cfg);
-    assert!(matches!(e, Err(PerceptionError::Output { .. })), "{e:?}");
+    assert!(matches!(e, Err(Error::Output { .. })), "{e:?}");
     let e = postprocess(YoloTask::Segment, r.nc - 1, &out, Some(&protos), &g, &cfg);
-    assert!(matches!(e, Err(PerceptionError::Output { .. })), "{e:?}");
+    assert!(matches!(e, Err(Error::Output { .. })), "{e:?}");
     // Detect reads every channel after the box as a class.
     let e = postprocess(YoloTask::Detect, r.nc, &out, None, &g, &cfg);
-    assert!(matches!(e, Err(PerceptionError::Output { .. })), "{e:?}");
+    assert!(matches!(e, Err(Error::Output { .. })), "{e:?}");
     assert!(postprocess(YoloTask::Detect, r.nc + 32, &out, None, &g, &cfg).is_ok());
     // Prototypes that do not hold their size.
     let short = Protos {
@@ -831,7 +828,7 @@ fn inconsistent_shapes_are_errors() {
         ..protos
     };
     let e = postprocess(YoloTask::Segment, r.nc, &out, Some(&short), &g, &cfg);
-    assert!(matches!(e, Err(PerceptionError::Output { .. })), "{e:?}");
+    assert!(matches!(e, Err(Error::Output { .. })), "{e:?}");
     // Keypoints of 4 values.
     let e = postprocess(
         YoloTask::Pose {
@@ -844,9 +841,9 @@ fn inconsistent_shapes_are_errors() {
         &g,
         &cfg,
     );
-    assert!(matches!(e, Err(PerceptionError::Parameter { .. })), "{e:?}");
+    assert!(matches!(e, Err(Error::Parameter { .. })), "{e:?}");
     assert!(matches!(
         RawOutput::new(&r.output0, r.channels + 1, ANCHORS),
-        Err(PerceptionError::Output { .. })
+        Err(Error::Output { .. })
     ));
 }

@@ -20,7 +20,6 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
-use hrc_perception::action::{self, Frame};
 use hrc_perception::layout::{HAND_BONES, Layout};
 use hrc_perception::mask::MaskWindow;
 use hrc_perception::mediapipe::{
@@ -28,8 +27,9 @@ use hrc_perception::mediapipe::{
 };
 use hrc_perception::models::{SlowOnly, Yolo};
 use hrc_perception::onnx::{Model, ModelOptions};
+use hrc_perception::slowonly::{self, Frame};
 use hrc_perception::yolo::{Detection, PostprocessConfig, YoloTask};
-use hrc_perception::{ImageView, PerceptionError};
+use hrc_perception::{Error, ImageView};
 use image::{Rgb, RgbImage};
 use serde_json::{Value, json};
 
@@ -114,7 +114,15 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let _ = writeln!(std::io::stderr(), "perception: {e}");
+            // The whole chain: wrapped errors keep their cause as the source.
+            let mut message = e.to_string();
+            let mut source = e.source();
+            while let Some(s) = source {
+                message.push_str(": ");
+                message.push_str(&s.to_string());
+                source = s.source();
+            }
+            let _ = writeln!(std::io::stderr(), "perception: {message}");
             ExitCode::FAILURE
         }
     }
@@ -263,7 +271,7 @@ fn run(cli: Cli) -> Res<()> {
             frames,
         } => {
             let slowonly = SlowOnly::load(&model, &options(threads))?;
-            let indices = action::test_mode_indices(frames.len(), clips.max(1));
+            let indices = slowonly::test_mode_indices(frames.len(), clips.max(1));
             let mut cache: Vec<Option<Frame>> = vec![None; frames.len()];
             let mut input = Vec::new();
             for clip in &indices {
@@ -272,12 +280,14 @@ fn run(cli: Cli) -> Res<()> {
                     let slot = cache.get_mut(i).ok_or("frame index out of range")?;
                     if slot.is_none() {
                         let path = frames.get(i).ok_or("frame index out of range")?;
-                        let img = hrc_perception::image::load_rgb(path)?;
-                        *slot = Some(action::preprocess_frame(&ImageView::from_rgb_image(&img)?)?);
+                        let img = hrc_perception::view::load_rgb(path)?;
+                        *slot = Some(slowonly::preprocess_frame(&ImageView::from_rgb_image(
+                            &img,
+                        )?)?);
                     }
                     views.push(slot.clone().ok_or("frame missing")?);
                 }
-                input.extend(action::clip_tensor(&views.iter().collect::<Vec<_>>()));
+                input.extend(slowonly::clip_tensor(&views.iter().collect::<Vec<_>>()));
             }
             let result = slowonly.classify(&input, indices.len())?;
             let r = result.first().ok_or("no scores")?;
@@ -301,11 +311,11 @@ fn run(cli: Cli) -> Res<()> {
 /// Loads each image, calls `f`, prints its JSON and saves the annotation.
 fn for_images(
     common: &Common,
-    mut f: impl FnMut(&str, &mut RgbImage, &ImageView<'_>) -> Result<Value, PerceptionError>,
+    mut f: impl FnMut(&str, &mut RgbImage, &ImageView<'_>) -> Result<Value, Error>,
 ) -> Res<()> {
     let count = common.images.len();
     for (k, path) in common.images.iter().enumerate() {
-        let img = hrc_perception::image::load_rgb(path)?;
+        let img = hrc_perception::view::load_rgb(path)?;
         let mut canvas = img.clone();
         let view = ImageView::from_rgb_image(&img)?;
         let v = f(&path.display().to_string(), &mut canvas, &view)?;

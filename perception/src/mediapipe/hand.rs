@@ -113,7 +113,7 @@ pub fn hand_roi_from_landmarks(xy: &[[f32; 2]], image_w: usize, image_h: usize) 
     let mut px = [0f64; PARTIAL.len()];
     let mut py = [0f64; PARTIAL.len()];
     for ((x, y), &i) in px.iter_mut().zip(py.iter_mut()).zip(&PARTIAL) {
-        let p = xy.get(i).ok_or_else(|| crate::PerceptionError::Parameter {
+        let p = xy.get(i).ok_or_else(|| crate::Error::Parameter {
             name: "hand landmarks",
             value: xy.len().to_string(),
             why: "need 21",

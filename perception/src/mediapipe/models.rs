@@ -9,9 +9,9 @@
 use std::path::Path;
 use std::sync::Mutex;
 
-use crate::error::{PerceptionError, Result};
-use crate::image::ImageView;
+use crate::error::{Error, Result};
 use crate::onnx::{Model, ModelOptions, Output};
+use crate::view::ImageView;
 
 use super::{
     Border, HAND_INPUT_SIZE, HandLandmarks, HandRawOutputs, PALM_INPUT_SIZE, POSE_INPUT_SIZE,
@@ -45,7 +45,7 @@ impl Wrapped {
             Some([b, h, w, 3]) if (*b == 1 || *b == -1) && *h == s && *w == s
         );
         if !ok {
-            return Err(PerceptionError::Output {
+            return Err(Error::Output {
                 output: INPUT.into(),
                 message: format!(
                     "{what}: expected an input '{INPUT}' of shape [1, {size}, {size}, 3], \
@@ -56,7 +56,7 @@ impl Wrapped {
         }
         for o in outputs {
             if !model.outputs().iter().any(|(n, _)| n == o) {
-                return Err(PerceptionError::Output {
+                return Err(Error::Output {
                     output: (*o).into(),
                     message: format!(
                         "{what}: no such output (it has {:?}); convert the model with \
@@ -80,9 +80,8 @@ impl Wrapped {
         roi: &Roi,
         border: Border,
     ) -> Result<(Vec<Output>, TensorRoi)> {
-        let mut buf = self.buffer.lock().map_err(|_| PerceptionError::Runtime {
-            context: self.model.path().display().to_string(),
-            message: "a previous run panicked".into(),
+        let mut buf = self.buffer.lock().map_err(|_| Error::Poisoned {
+            model: self.model.path().to_owned(),
         })?;
         let padding = image_to_tensor(image, roi, self.size, self.size, border, &mut buf)?;
         let outputs = self
@@ -96,7 +95,7 @@ fn output<'a>(outputs: &'a [Output], name: &str) -> Result<&'a Output> {
     outputs
         .iter()
         .find(|o| o.name == name)
-        .ok_or_else(|| PerceptionError::Output {
+        .ok_or_else(|| Error::Output {
             output: name.into(),
             message: "missing from the run's outputs".into(),
         })
@@ -160,7 +159,7 @@ impl PoseLandmarker {
         let heatmap_hw = match heatmap.shape.as_slice() {
             [1, h, w, _] => [*h, *w],
             s => {
-                return Err(PerceptionError::Output {
+                return Err(Error::Output {
                     output: "Identity_3".into(),
                     message: format!("expected [1, H, W, 39], got {s:?}"),
                 });

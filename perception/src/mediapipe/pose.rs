@@ -4,7 +4,7 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use crate::error::{PerceptionError, Result};
+use crate::error::{Error, Result};
 use crate::layout::Layout;
 use crate::lift::Keypoint2d;
 
@@ -332,7 +332,7 @@ pub fn decode_pose(
         })
         .collect();
     let aux = |i: usize| {
-        all.get(i).copied().ok_or_else(|| PerceptionError::Output {
+        all.get(i).copied().ok_or_else(|| Error::Output {
             output: "Identity".into(),
             message: format!("no landmark {i}"),
         })

@@ -3,7 +3,7 @@
 
 use std::f64::consts::PI;
 
-use crate::error::{PerceptionError, Result};
+use crate::error::{Error, Result};
 
 /// MediaPipe's `NormalizedRect`: a rotated rectangle in an image, centre and
 /// size divided by the image's width and height.
@@ -105,7 +105,7 @@ impl Roi {
         let (w, h) = check_size(image_w, image_h)?;
         let finite = center_px.iter().chain(&size_px).all(|v| v.is_finite());
         if !finite || size_px.iter().any(|v| *v <= 0.0) || !rotation_rad.is_finite() {
-            return Err(PerceptionError::Parameter {
+            return Err(Error::Parameter {
                 name: "roi",
                 value: format!("centre {center_px:?} size {size_px:?} rotation {rotation_rad}"),
                 why: "must be finite with a positive size",
@@ -130,7 +130,7 @@ impl Roi {
         let [x0, y0, x1, y1] = xyxy_px;
         // `!(>)` so that NaN is refused too.
         if !(x1 > x0 && y1 > y0) {
-            return Err(PerceptionError::Parameter {
+            return Err(Error::Parameter {
                 name: "person box",
                 value: format!("{xyxy_px:?}"),
                 why: "must be finite with x_max > x_min and y_max > y_min",
@@ -244,7 +244,7 @@ impl Roi {
         if v.iter().all(|x| x.is_finite()) && self.width > 0.0 && self.height > 0.0 {
             Ok(())
         } else {
-            Err(PerceptionError::Parameter {
+            Err(Error::Parameter {
                 name: "roi",
                 value: format!("{self:?}"),
                 why: "must be finite with a positive width and height",

@@ -2,8 +2,8 @@
 //! is letterboxed to the tensor's aspect ratio (`PadRoi`) and its rotated
 //! rectangle is sampled bilinearly into an NHWC RGB `f32` tensor.
 
-use crate::error::{PerceptionError, Result};
-use crate::image::{ImageView, PixelFormat};
+use crate::error::{Error, Result};
+use crate::view::{ImageView, PixelFormat};
 
 use super::Roi;
 
@@ -729,7 +729,7 @@ pub fn image_to_tensor(
 ) -> Result<LetterboxPadding> {
     roi.validate()?;
     if tensor_w == 0 || tensor_h == 0 {
-        return Err(PerceptionError::Parameter {
+        return Err(Error::Parameter {
             name: "tensor size",
             value: format!("{tensor_w} x {tensor_h}"),
             why: "must not be empty",
@@ -737,7 +737,7 @@ pub fn image_to_tensor(
     }
     let need = tensor_w * tensor_h * 3;
     if out.len() != need {
-        return Err(PerceptionError::Buffer {
+        return Err(Error::Buffer {
             what: "model input tensor",
             message: format!(
                 "{} values, but [{tensor_h}, {tensor_w}, 3] needs {need}",
@@ -751,7 +751,7 @@ pub fn image_to_tensor(
     let ([w, h], padding) = pad_roi(rw, rh, tensor_w, tensor_h);
     let reach = cx.abs().max(cy.abs()) + w.abs().max(h.abs());
     if reach.is_nan() || reach > MAX_REACH_PX {
-        return Err(PerceptionError::Parameter {
+        return Err(Error::Parameter {
             name: "roi",
             value: format!("{roi:?}"),
             why: "reaches more than 1e9 pixels away from the image",
