@@ -1,5 +1,9 @@
 //! The registry of node types (BT.CPP's `BehaviorTreeFactory`): every
 //! built-in node, and the types users register.
+//!
+//! The registry knows nothing of XML: its methods that build a tree from XML
+//! text or files, and the one that writes the `<TreeNodesModel>`, are defined
+//! in `crate::xml`.
 
 use std::collections::HashMap;
 use std::sync::Arc;

@@ -91,7 +91,7 @@ impl Tree {
     }
 
     #[inline]
-    pub(super) fn store_seq(&mut self, i: usize, new_idx: usize, new_skipped: usize) {
+    fn store_seq(&mut self, i: usize, new_idx: usize, new_skipped: usize) {
         if let Some(Kind::Seq { idx, skipped, .. }) = self.kind_mut(i) {
             *idx = new_idx;
             *skipped = new_skipped;
@@ -146,7 +146,7 @@ impl Tree {
         })
     }
 
-    pub(super) fn threshold(n: usize, t: i64) -> usize {
+    fn threshold(n: usize, t: i64) -> usize {
         if t < 0 {
             let v = i64::try_from(n)
                 .unwrap_or(i64::MAX)
@@ -253,7 +253,7 @@ impl Tree {
         })
     }
 
-    pub(super) fn clear_parallel(&mut self, i: usize) {
+    fn clear_parallel(&mut self, i: usize) {
         if let Some(Kind::Parallel {
             completed,
             success,
@@ -350,7 +350,7 @@ impl Tree {
         Ok(Status::Running)
     }
 
-    pub(super) fn check_children(&self, i: usize, allowed: &[usize], what: &str) -> Result<usize> {
+    fn check_children(&self, i: usize, allowed: &[usize], what: &str) -> Result<usize> {
         let n = self.child_count(i);
         if allowed.contains(&n) {
             Ok(n)

@@ -348,7 +348,7 @@ impl Tree {
 
     /// Ticks the child of a Timeout or Delay; when it completes, the timer
     /// stops and the child is reset.
-    pub(super) fn tick_child_then_stop_timer(&mut self, i: usize) -> Result<Status> {
+    fn tick_child_then_stop_timer(&mut self, i: usize) -> Result<Status> {
         let c = self.child(i, 0);
         let s = self.exec(c)?;
         if s.is_completed() {
