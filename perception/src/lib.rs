@@ -6,6 +6,9 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+#[cfg(feature = "ndarray")]
+#[cfg_attr(docsrs, doc(cfg(feature = "ndarray")))]
+pub mod arrays;
 pub mod error;
 pub mod layout;
 pub mod letterbox;
@@ -30,3 +33,9 @@ pub use layout::Layout;
 pub use lift::{Intrinsics, Joint3d, Keypoint2d, Lifter, Missing, SampleConfig, WorldFromCamera};
 pub use rle::{Mask, Rle};
 pub use view::{DepthView, ImageView, PixelFormat};
+
+/// The `ndarray` this crate was built with (feature `ndarray`), so the
+/// arrays you pass and get back have the same version.
+#[cfg(feature = "ndarray")]
+#[cfg_attr(docsrs, doc(cfg(feature = "ndarray")))]
+pub use ndarray;

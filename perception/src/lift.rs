@@ -373,8 +373,7 @@ impl Lifter {
         self.buf.clear();
         let (x0, x1) = (cx.saturating_sub(r), (cx + r).min(depth.width - 1));
         for yy in cy.saturating_sub(r)..=(cy + r).min(depth.height - 1) {
-            let start = yy * depth.stride;
-            let Some(row) = depth.data.get(start + x0..=start + x1) else {
+            let Some(row) = depth.row(yy).get(x0..=x1) else {
                 continue;
             };
             for (k, &raw) in row.iter().enumerate() {

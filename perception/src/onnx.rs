@@ -300,6 +300,47 @@ impl Model {
                 .map_err(|e| runtime_err(ctx(), e))?;
             values.push((name.to_string(), t));
         }
+        self.run_tensors(values)
+    }
+
+    /// [`Model::run`] on `ndarray` inputs, handed to ONNX Runtime through
+    /// `ort`'s own `ndarray` support: a standard-layout view is borrowed, any
+    /// other layout (a slice with steps, permuted axes) is copied once into
+    /// standard layout first.
+    ///
+    /// ```no_run
+    /// use hrc_perception::ndarray::Array4;
+    /// use hrc_perception::onnx::{Model, ModelOptions};
+    ///
+    /// let model = Model::load("yolo11n.onnx", &ModelOptions::default())?;
+    /// let images = Array4::<f32>::zeros((1, 3, 640, 640));
+    /// let outputs = model.run_arrays(&[("images", images.view().into_dyn())])?;
+    /// let output0 = outputs[0].as_array()?; // [1, 84, 8400]
+    /// # let _ = output0;
+    /// # Ok::<(), hrc_perception::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`Model::run`].
+    #[cfg(feature = "ndarray")]
+    #[cfg_attr(docsrs, doc(cfg(all(feature = "onnx", feature = "ndarray"))))]
+    pub fn run_arrays(
+        &self,
+        inputs: &[(&str, ndarray::ArrayViewD<'_, f32>)],
+    ) -> Result<Vec<Output>> {
+        let ctx = || format!("running {}", self.path.display());
+        let standard: Vec<ndarray::CowArray<'_, f32, ndarray::IxDyn>> =
+            inputs.iter().map(|(_, a)| a.as_standard_layout()).collect();
+        let mut values = Vec::with_capacity(inputs.len());
+        for ((name, _), array) in inputs.iter().zip(&standard) {
+            let t = TensorRef::from_array_view(array.view()).map_err(|e| runtime_err(ctx(), e))?;
+            values.push((name.to_string(), t));
+        }
+        self.run_tensors(values)
+    }
+
+    fn run_tensors(&self, values: Vec<(String, TensorRef<'_, f32>)>) -> Result<Vec<Output>> {
+        let ctx = || format!("running {}", self.path.display());
         let mut session = self.session.lock().map_err(|_| Error::Poisoned {
             model: self.path.clone(),
         })?;

@@ -1,7 +1,104 @@
 //! Borrowed camera images: colour (RGB8 or BGR8 rows with a stride, from raw
-//! camera buffers or from the `image` crate) and z16 depth aligned to it.
+//! camera buffers, the `image` crate or, with the feature `ndarray`, an
+//! `ArrayView3<u8>`) and z16 depth aligned to it (a slice or an
+//! `ArrayView2<u16>`).
+//!
+//! An `ndarray` view is borrowed, not copied, whenever each row's pixels lie
+//! packed in memory (channel stride 1, column stride 3 for colour, column
+//! stride 1 for depth): a standard-layout array, a crop of a larger one
+//! (`s![y0..y1, x0..x1, ..]`), rows with padding. Anything else (a CHW array
+//! turned into HWC with `permuted_axes`, a column step, a negative stride)
+//! is refused with [`Error::ArrayLayout`](crate::Error) naming the shape and
+//! strides; `as_standard_layout()` makes a copy that can be borrowed.
 
 use crate::error::{Error, Result};
+
+/// Where the rows of an image come from.
+#[derive(Clone, Copy, Debug)]
+enum Rows<'a, T> {
+    /// Rows `stride` elements apart in one slice.
+    Slice { data: &'a [T], stride: usize },
+    /// An `ndarray` view (height first) whose rows are each packed in memory.
+    #[cfg(feature = "ndarray")]
+    Array2(ndarray::ArrayView2<'a, T>),
+    /// An `ndarray` view `[height, width, channels]` whose rows are each packed.
+    #[cfg(feature = "ndarray")]
+    Array3(ndarray::ArrayView3<'a, T>),
+}
+
+impl<'a, T> Rows<'a, T> {
+    /// Row `y`, `len` elements long (empty outside).
+    #[inline]
+    fn row(&self, y: usize, height: usize, len: usize) -> &'a [T] {
+        if y >= height {
+            return &[];
+        }
+        match *self {
+            Rows::Slice { data, stride } => {
+                let start = y * stride;
+                data.get(start..start + len).unwrap_or(&[])
+            }
+            #[cfg(feature = "ndarray")]
+            Rows::Array2(a) => a
+                .index_axis_move(ndarray::Axis(0), y)
+                .to_slice()
+                .unwrap_or(&[]),
+            #[cfg(feature = "ndarray")]
+            Rows::Array3(a) => a
+                .index_axis_move(ndarray::Axis(0), y)
+                .to_slice()
+                .unwrap_or(&[]),
+        }
+    }
+
+    /// Elements from one row to the next.
+    fn stride(&self) -> usize {
+        match *self {
+            Rows::Slice { stride, .. } => stride,
+            #[cfg(feature = "ndarray")]
+            Rows::Array2(a) => a.strides().first().map_or(0, |s| s.unsigned_abs()),
+            #[cfg(feature = "ndarray")]
+            Rows::Array3(a) => a.strides().first().map_or(0, |s| s.unsigned_abs()),
+        }
+    }
+}
+
+/// Checks that an array's rows can be borrowed as slices: no negative
+/// stride, and every axis after the first packed (`packed[i]` is the stride
+/// axis `i + 1` must have). Axes of length one have no stride to check.
+#[cfg(feature = "ndarray")]
+fn check_packed_rows(
+    what: &'static str,
+    shape: &[usize],
+    strides: &[isize],
+    packed: &[isize],
+) -> Result<()> {
+    let err = |why| Error::ArrayLayout {
+        what,
+        shape: shape.to_vec(),
+        strides: strides.to_vec(),
+        why,
+    };
+    if shape.contains(&0) {
+        return Err(err("is empty"));
+    }
+    let long = |i: usize| shape.get(i).is_some_and(|&n| n > 1);
+    if strides.iter().enumerate().any(|(i, &s)| s < 0 && long(i)) {
+        return Err(err(
+            "has a negative stride (a flipped view); borrow `as_standard_layout()` of it",
+        ));
+    }
+    for (i, &want) in packed.iter().enumerate() {
+        if long(i + 1) && strides.get(i + 1) != Some(&want) {
+            return Err(err(
+                "does not keep each row's pixels packed (channel stride 1, column stride 1 \
+                 or 3 for colour): a permuted (CHW) array or a column step cannot be \
+                 borrowed; borrow `as_standard_layout()` of it",
+            ));
+        }
+    }
+    Ok(())
+}
 
 /// The channel order of an 8-bit, 3-channel image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -15,10 +112,9 @@ pub enum PixelFormat {
 /// A borrowed 8-bit, 3-channel image.
 #[derive(Clone, Copy, Debug)]
 pub struct ImageView<'a> {
-    data: &'a [u8],
+    rows: Rows<'a, u8>,
     width: usize,
     height: usize,
-    stride: usize,
     format: PixelFormat,
 }
 
@@ -73,10 +169,71 @@ impl<'a> ImageView<'a> {
             });
         }
         Ok(Self {
-            data,
+            rows: Rows::Slice { data, stride },
             width,
             height,
-            stride,
+            format,
+        })
+    }
+
+    /// A view of an `ndarray` array `[height, width, 3]` (HWC, as numpy,
+    /// OpenCV and `image`'s raw buffers hold it), borrowed without copying;
+    /// rows may be padded or cropped out of a larger array.
+    ///
+    /// ```
+    /// use hrc_perception::ndarray::{Array3, Axis, Slice};
+    /// use hrc_perception::{ImageView, PixelFormat};
+    ///
+    /// let frame = Array3::<u8>::from_shape_fn((480, 640, 3), |(y, x, c)| (x + y + c) as u8);
+    /// // A 100 x 50 crop: its rows are 1920 bytes apart, nothing is copied.
+    /// // (`s![10..60, 20..120, ..]`, written without the macro.)
+    /// let crop = frame
+    ///     .slice_axis(Axis(0), Slice::from(10..60))
+    ///     .slice_axis_move(Axis(1), Slice::from(20..120));
+    /// let view = ImageView::from_array(crop, PixelFormat::Rgb8)?;
+    /// assert_eq!((view.width(), view.height(), view.stride()), (100, 50, 1920));
+    /// assert_eq!(view.rgb_at(0, 0), [30, 31, 32]);
+    /// # Ok::<(), hrc_perception::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// An empty array, a channel count other than 3, or a layout whose rows
+    /// are not packed pixels ([`Error::ArrayLayout`]: a channel stride other
+    /// than 1, a column stride other than 3, a negative stride).
+    #[cfg(feature = "ndarray")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "ndarray")))]
+    pub fn from_array(array: ndarray::ArrayView3<'a, u8>, format: PixelFormat) -> Result<Self> {
+        let what = match format {
+            PixelFormat::Rgb8 => "RGB8 image",
+            PixelFormat::Bgr8 => "BGR8 image",
+        };
+        let &[height, width, channels] = array.shape() else {
+            return Err(Error::Buffer {
+                what,
+                message: "an ArrayView3 without three axes".into(),
+            });
+        };
+        if channels != 3 {
+            return Err(Error::Buffer {
+                what,
+                message: format!(
+                    "shape {:?} has {channels} channels, not 3 ([height, width, 3])",
+                    array.shape()
+                ),
+            });
+        }
+        check_packed_rows(what, array.shape(), array.strides(), &[3, 1])?;
+        let rows = match array.to_slice() {
+            Some(data) => Rows::Slice {
+                data,
+                stride: width * 3,
+            },
+            None => Rows::Array3(array),
+        };
+        Ok(Self {
+            rows,
+            width,
+            height,
             format,
         })
     }
@@ -118,7 +275,7 @@ impl<'a> ImageView<'a> {
     /// Bytes from one row to the next.
     #[must_use]
     pub fn stride(&self) -> usize {
-        self.stride
+        self.rows.stride()
     }
 
     /// The channel order.
@@ -130,8 +287,7 @@ impl<'a> ImageView<'a> {
     /// Row `y` as `3 x width` bytes in the view's channel order.
     #[must_use]
     pub fn row(&self, y: usize) -> &'a [u8] {
-        let start = y.saturating_mul(self.stride);
-        self.data.get(start..start + self.width * 3).unwrap_or(&[])
+        self.rows.row(y, self.height, self.width * 3)
     }
 
     /// The pixel at `(x, y)` as `[r, g, b]`; black outside the image.
@@ -173,10 +329,9 @@ impl<'a> ImageView<'a> {
 /// A borrowed z16 depth image aligned to the colour image.
 #[derive(Clone, Copy, Debug)]
 pub struct DepthView<'a> {
-    pub(crate) data: &'a [u16],
+    rows: Rows<'a, u16>,
     pub(crate) width: usize,
     pub(crate) height: usize,
-    pub(crate) stride: usize,
     pub(crate) depth_scale_m: f32,
 }
 
@@ -216,18 +371,50 @@ impl<'a> DepthView<'a> {
                 ),
             });
         }
-        if !(depth_scale_m.is_finite() && depth_scale_m > 0.0) {
-            return Err(Error::Parameter {
-                name: "depth_scale_m",
-                value: depth_scale_m.to_string(),
-                why: "must be positive and finite",
-            });
-        }
+        check_depth_scale(depth_scale_m)?;
         Ok(Self {
-            data,
+            rows: Rows::Slice { data, stride },
             width,
             height,
-            stride,
+            depth_scale_m,
+        })
+    }
+
+    /// A view of an `ndarray` array `[height, width]` of z16 values (one
+    /// unit being `depth_scale_m` metres), borrowed without copying; rows
+    /// may be padded or cropped out of a larger array.
+    ///
+    /// ```
+    /// use hrc_perception::DepthView;
+    /// use hrc_perception::ndarray::{Array2, Axis, Slice};
+    ///
+    /// let depth_mm = Array2::<u16>::from_elem((720, 1280), 1200);
+    /// let right_half = depth_mm.slice_axis(Axis(1), Slice::from(640..)); // s![.., 640..]
+    /// let view = DepthView::from_array(right_half, 0.001)?;
+    /// assert_eq!((view.width(), view.height(), view.raw(0, 0)), (640, 720, 1200));
+    /// # Ok::<(), hrc_perception::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// An empty array, a column stride other than 1 or a negative stride
+    /// ([`Error::ArrayLayout`]), a bad depth scale.
+    #[cfg(feature = "ndarray")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "ndarray")))]
+    pub fn from_array(array: ndarray::ArrayView2<'a, u16>, depth_scale_m: f32) -> Result<Self> {
+        check_packed_rows("z16 depth", array.shape(), array.strides(), &[1])?;
+        check_depth_scale(depth_scale_m)?;
+        let (height, width) = array.dim();
+        let rows = match array.to_slice() {
+            Some(data) => Rows::Slice {
+                data,
+                stride: width,
+            },
+            None => Rows::Array2(array),
+        };
+        Ok(Self {
+            rows,
+            width,
+            height,
             depth_scale_m,
         })
     }
@@ -244,13 +431,37 @@ impl<'a> DepthView<'a> {
         self.height
     }
 
+    /// The depth scale: metres per z16 unit.
+    #[must_use]
+    pub fn depth_scale_m(&self) -> f32 {
+        self.depth_scale_m
+    }
+
+    /// Row `y`: `width` raw values (empty outside the image).
+    #[must_use]
+    pub fn row(&self, y: usize) -> &'a [u16] {
+        self.rows.row(y, self.height, self.width)
+    }
+
     /// The raw value at `(x, y)` (0 outside).
     #[must_use]
     pub fn raw(&self, x: usize, y: usize) -> u16 {
-        if x >= self.width || y >= self.height {
+        if x >= self.width {
             return 0;
         }
-        self.data.get(y * self.stride + x).copied().unwrap_or(0)
+        self.row(y).get(x).copied().unwrap_or(0)
+    }
+}
+
+fn check_depth_scale(depth_scale_m: f32) -> Result<()> {
+    if depth_scale_m.is_finite() && depth_scale_m > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::Parameter {
+            name: "depth_scale_m",
+            value: depth_scale_m.to_string(),
+            why: "must be positive and finite",
+        })
     }
 }
 
