@@ -20,7 +20,7 @@ pub enum Error {
         line: u32,
         /// 1-based column of the error.
         column: u32,
-        /// What the XML parser reported.
+        /// What the XML parser reported (without its position).
         message: String,
     },
     /// An element of a well-formed document is not a valid tree element.

@@ -148,10 +148,14 @@ impl TreeDocument {
     fn add_text_with_base(&mut self, text: &str, base: Option<&Path>) -> Result<()> {
         let doc = roxmltree::Document::parse(text).map_err(|e| {
             let pos = e.pos();
+            // roxmltree ends its message with the position, which the
+            // variant already carries.
+            let text = e.to_string();
+            let at = format!(" at {}:{}", pos.row, pos.col);
             Error::MalformedXml {
                 line: pos.row,
                 column: pos.col,
-                message: e.to_string(),
+                message: text.strip_suffix(&at).unwrap_or(&text).to_owned(),
             }
         })?;
         let line_starts: Vec<usize> = std::iter::once(0)
