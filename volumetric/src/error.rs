@@ -35,6 +35,21 @@ pub enum Error {
         /// Claimed row stride in elements.
         stride: usize,
     },
+    /// An `ndarray` view whose memory layout cannot be borrowed row by row (feature
+    /// `ndarray`): a column stride other than 1, a negative stride, or an empty view.
+    #[cfg(feature = "ndarray")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "ndarray")))]
+    #[error("{what}: array with shape {shape:?} and strides {strides:?} {why}")]
+    ArrayLayout {
+        /// Which input (`depth`, `mask`).
+        what: &'static str,
+        /// The view's shape, `[height, width]`.
+        shape: Vec<usize>,
+        /// Its strides, in elements.
+        strides: Vec<isize>,
+        /// What about the layout cannot be borrowed.
+        why: &'static str,
+    },
     /// Two inputs that must be the same size are not.
     #[error("{what} is {width} x {height} but {other} is {other_width} x {other_height}")]
     SizeMismatch {

@@ -1,13 +1,60 @@
 //! The estimator's inputs, borrowed from the caller: depth images and parcel regions
 //! (masks and bounding boxes).
+//!
+//! With the feature `ndarray`, depth images and masks can also be borrowed from `ndarray`
+//! views `[height, width]` without copying, whenever each row is packed (column stride 1): a
+//! standard-layout array, a crop of a larger one, padded rows. A transposed view, a column
+//! step or a negative stride is refused with [`Error::ArrayLayout`]; `as_standard_layout()`
+//! makes a copy that can be borrowed.
 
 use crate::error::{Error, Result};
 
 /// The depth samples of a frame, aligned to the colour image. Zero means "no data".
 #[derive(Debug, Clone, Copy)]
 enum Samples<'a> {
-    Z16 { data: &'a [u16], depth_scale_m: f64 },
+    Z16 {
+        data: &'a [u16],
+        depth_scale_m: f64,
+    },
     Metres(&'a [f32]),
+    /// An `ndarray` view whose rows are packed but not contiguous with each other.
+    #[cfg(feature = "ndarray")]
+    Z16Array {
+        data: ndarray::ArrayView2<'a, u16>,
+        depth_scale_m: f64,
+    },
+    #[cfg(feature = "ndarray")]
+    MetresArray(ndarray::ArrayView2<'a, f32>),
+}
+
+/// Checks an `ndarray` view `[height, width]` can be borrowed row by row (no negative
+/// stride, column stride 1) and returns its size.
+#[cfg(feature = "ndarray")]
+fn check_array<T>(what: &'static str, array: &ndarray::ArrayView2<'_, T>) -> Result<(u32, u32)> {
+    let err = |why| Error::ArrayLayout {
+        what,
+        shape: array.shape().to_vec(),
+        strides: array.strides().to_vec(),
+        why,
+    };
+    let (height, width) = array.dim();
+    if width == 0 || height == 0 {
+        return Err(err("is empty"));
+    }
+    let [row_stride, column_stride] = [0, 1].map(|i| array.strides().get(i).copied().unwrap_or(0));
+    if (height > 1 && row_stride < 0) || (width > 1 && column_stride < 0) {
+        return Err(err(
+            "has a negative stride (a flipped view); borrow `as_standard_layout()` of it",
+        ));
+    }
+    if width > 1 && column_stride != 1 {
+        return Err(err(
+            "does not keep each row packed (column stride 1): a transposed view or a column \
+             step cannot be borrowed; borrow `as_standard_layout()` of it",
+        ));
+    }
+    let size = |n: usize| u32::try_from(n).map_err(|_| err("is wider or taller than u32::MAX"));
+    Ok((size(width)?, size(height)?))
 }
 
 /// A borrowed depth image: RealSense z16 units with a depth scale, or `f32` metres.
@@ -78,6 +125,64 @@ impl<'a> DepthImage<'a> {
         })
     }
 
+    /// z16 depth borrowed from an `ndarray` view `[height, width]` (no copy; rows may be
+    /// padded or cropped out of a larger array).
+    ///
+    /// ```
+    /// use hrc_volumetric::DepthImage;
+    /// use hrc_volumetric::ndarray::{Array2, Axis, Slice};
+    ///
+    /// let frame = Array2::<u16>::from_elem((480, 848), 1500); // a D435 at 848 x 480
+    /// let left = frame.slice_axis(Axis(1), Slice::from(..640)); // s![.., ..640]
+    /// let depth = DepthImage::from_array_z16(left, 0.001)?;
+    /// assert_eq!((depth.width(), depth.height(), depth.depth_m(0, 0)), (640, 480, Some(1.5)));
+    /// # Ok::<(), hrc_volumetric::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// An empty view, a column stride other than 1 or a negative stride
+    /// ([`Error::ArrayLayout`]), a bad depth scale.
+    #[cfg(feature = "ndarray")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "ndarray")))]
+    pub fn from_array_z16(data: ndarray::ArrayView2<'a, u16>, depth_scale_m: f64) -> Result<Self> {
+        let (width, height) = check_array("depth", &data)?;
+        if let Some(slice) = data.to_slice() {
+            return Self::z16(slice, width, height, depth_scale_m);
+        }
+        if !(depth_scale_m.is_finite() && depth_scale_m > 0.0) {
+            return Err(Error::DepthScale(depth_scale_m));
+        }
+        Ok(Self {
+            samples: Samples::Z16Array {
+                data,
+                depth_scale_m,
+            },
+            width,
+            height,
+            stride: 0,
+        })
+    }
+
+    /// Depth in metres borrowed from an `ndarray` view `[height, width]` (no copy).
+    ///
+    /// # Errors
+    /// An empty view, a column stride other than 1 or a negative stride
+    /// ([`Error::ArrayLayout`]).
+    #[cfg(feature = "ndarray")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "ndarray")))]
+    pub fn from_array_metres(data: ndarray::ArrayView2<'a, f32>) -> Result<Self> {
+        let (width, height) = check_array("depth", &data)?;
+        if let Some(slice) = data.to_slice() {
+            return Self::metres(slice, width, height);
+        }
+        Ok(Self {
+            samples: Samples::MetresArray(data),
+            width,
+            height,
+            stride: 0,
+        })
+    }
+
     /// Depth already in metres.
     pub fn metres(data: &'a [f32], width: u32, height: u32) -> Result<Self> {
         Self::metres_with_stride(data, width, height, width as usize)
@@ -123,6 +228,13 @@ impl<'a> DepthImage<'a> {
                 depth_scale_m,
             } => f64::from(*data.get(i)?) * depth_scale_m,
             Samples::Metres(data) => f64::from(*data.get(i)?),
+            #[cfg(feature = "ndarray")]
+            Samples::Z16Array {
+                data,
+                depth_scale_m,
+            } => f64::from(*data.get((y as usize, x as usize))?) * depth_scale_m,
+            #[cfg(feature = "ndarray")]
+            Samples::MetresArray(data) => f64::from(*data.get((y as usize, x as usize))?),
         };
         (d.is_finite() && d > 0.0).then_some(d)
     }
@@ -133,6 +245,10 @@ impl<'a> DepthImage<'a> {
         match self.samples {
             Samples::Z16 { depth_scale_m, .. } => depth_scale_m,
             Samples::Metres(_) => 0.0,
+            #[cfg(feature = "ndarray")]
+            Samples::Z16Array { depth_scale_m, .. } => depth_scale_m,
+            #[cfg(feature = "ndarray")]
+            Samples::MetresArray(_) => 0.0,
         }
     }
 }
@@ -173,13 +289,22 @@ impl PixelBox {
     }
 }
 
+/// Where a mask's rows come from.
+#[derive(Debug, Clone, Copy)]
+enum MaskRows<'a> {
+    /// Rows `stride` bytes apart in one slice.
+    Slice { data: &'a [u8], stride: usize },
+    /// An `ndarray` view whose rows are each packed.
+    #[cfg(feature = "ndarray")]
+    Array(ndarray::ArrayView2<'a, u8>),
+}
+
 /// A borrowed instance mask: non-zero bytes are the parcel.
 #[derive(Debug, Clone, Copy)]
 pub struct Mask<'a> {
-    data: &'a [u8],
+    rows: MaskRows<'a>,
     width: u32,
     height: u32,
-    stride: usize,
 }
 
 impl<'a> Mask<'a> {
@@ -192,11 +317,61 @@ impl<'a> Mask<'a> {
     pub fn with_stride(data: &'a [u8], width: u32, height: u32, stride: usize) -> Result<Self> {
         check_buffer("mask", data.len(), width, height, stride)?;
         Ok(Self {
-            data,
+            rows: MaskRows::Slice { data, stride },
             width,
             height,
-            stride,
         })
+    }
+
+    /// A mask borrowed from an `ndarray` view `[height, width]` (no copy; rows may be padded
+    /// or cropped out of a larger array).
+    ///
+    /// # Errors
+    /// An empty view, a column stride other than 1 or a negative stride
+    /// ([`Error::ArrayLayout`]).
+    #[cfg(feature = "ndarray")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "ndarray")))]
+    pub fn from_array(data: ndarray::ArrayView2<'a, u8>) -> Result<Self> {
+        let (width, height) = check_array("mask", &data)?;
+        if let Some(slice) = data.to_slice() {
+            return Self::new(slice, width, height);
+        }
+        Ok(Self {
+            rows: MaskRows::Array(data),
+            width,
+            height,
+        })
+    }
+
+    /// The mask as a `[height, width]` array of its bytes (a copy; non-zero is parcel).
+    #[cfg(feature = "ndarray")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "ndarray")))]
+    pub fn to_array(&self) -> ndarray::Array2<u8> {
+        let mut out = ndarray::Array2::zeros((self.height as usize, self.width as usize));
+        for (y, mut row) in out.rows_mut().into_iter().enumerate() {
+            if let Some(src) = self.row(y as u32) {
+                for (d, s) in row.iter_mut().zip(src) {
+                    *d = *s;
+                }
+            }
+        }
+        out
+    }
+
+    /// Row `y`'s `width` bytes (`None` outside the image).
+    #[inline]
+    fn row(&self, y: u32) -> Option<&'a [u8]> {
+        if y >= self.height {
+            return None;
+        }
+        match self.rows {
+            MaskRows::Slice { data, stride } => {
+                let start = y as usize * stride;
+                data.get(start..start + self.width as usize)
+            }
+            #[cfg(feature = "ndarray")]
+            MaskRows::Array(a) => a.index_axis_move(ndarray::Axis(0), y as usize).to_slice(),
+        }
     }
 
     /// Width in pixels.
@@ -213,10 +388,9 @@ impl<'a> Mask<'a> {
     #[inline]
     pub fn contains(&self, x: u32, y: u32) -> bool {
         x < self.width
-            && y < self.height
             && self
-                .data
-                .get(y as usize * self.stride + x as usize)
+                .row(y)
+                .and_then(|row| row.get(x as usize))
                 .is_some_and(|&b| b != 0)
     }
 
@@ -224,8 +398,7 @@ impl<'a> Mask<'a> {
     pub fn bounding_box(&self) -> Option<PixelBox> {
         let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0u32, 0u32);
         for y in 0..self.height {
-            let row_start = y as usize * self.stride;
-            let Some(row) = self.data.get(row_start..row_start + self.width as usize) else {
+            let Some(row) = self.row(y) else {
                 continue;
             };
             let Some(first) = first_nonzero(row) else {

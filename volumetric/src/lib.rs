@@ -21,3 +21,9 @@ pub use input::{DepthImage, Mask, PixelBox, Region};
 pub use intrinsics::{Distortion, Intrinsics};
 pub use noise::DepthNoise;
 pub use render::{BoxSpec, BoxTruth, Camera, Rendering, Scene};
+
+/// The `ndarray` this crate was built with (feature `ndarray`), so the views you pass have
+/// the same version.
+#[cfg(feature = "ndarray")]
+#[cfg_attr(docsrs, doc(cfg(feature = "ndarray")))]
+pub use ndarray;
