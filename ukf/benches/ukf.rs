@@ -21,7 +21,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hrc_ukf::scenario::{self, Corruption};
-use hrc_ukf::tracker::{Layout, PAPER_DT_S, Tracker, TrackerModel};
+use hrc_ukf::tracker::{FilterLayout, PAPER_DT_S, Tracker, TrackerModel};
 
 fn steps(c: &mut Criterion) {
     let s = scenario::lifting(
@@ -34,14 +34,18 @@ fn steps(c: &mut Criterion) {
         },
     );
     let cases = [
-        ("paper_joint", TrackerModel::Paper, Layout::Joint),
-        ("paper_per_body", TrackerModel::Paper, Layout::PerBody),
+        ("paper_joint", TrackerModel::Paper, FilterLayout::Joint),
+        ("paper_per_body", TrackerModel::Paper, FilterLayout::PerBody),
         (
             "paper_normalised_joint",
             TrackerModel::PaperNormalised,
-            Layout::Joint,
+            FilterLayout::Joint,
         ),
-        ("quaternion", TrackerModel::Quaternion, Layout::PerBody),
+        (
+            "quaternion",
+            TrackerModel::Quaternion,
+            FilterLayout::PerBody,
+        ),
     ];
     for (name, model, layout) in cases {
         let fresh = || Tracker::with_layout(model, layout, &s.rows[0].z).unwrap();

@@ -3,14 +3,14 @@
 #![allow(clippy::print_stdout, clippy::unwrap_used, clippy::indexing_slicing)]
 
 use hrc_ukf::scenario::{self, Corruption};
-use hrc_ukf::tracker::{Layout, PAPER_DT_S, Tracker, TrackerModel};
+use hrc_ukf::tracker::{FilterLayout, PAPER_DT_S, Tracker, TrackerModel};
 
 fn main() -> hrc_ukf::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let (model, layout) = match args.get(1).map(String::as_str) {
-        Some("per-body") => (TrackerModel::Paper, Layout::PerBody),
-        Some("quaternion") => (TrackerModel::Quaternion, Layout::PerBody),
-        _ => (TrackerModel::Paper, Layout::Joint),
+        Some("per-body") => (TrackerModel::Paper, FilterLayout::PerBody),
+        Some("quaternion") => (TrackerModel::Quaternion, FilterLayout::PerBody),
+        _ => (TrackerModel::Paper, FilterLayout::Joint),
     };
     let steps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(3000);
     let s = scenario::lifting(

@@ -8,11 +8,13 @@
 #![allow(clippy::print_stdout, clippy::unwrap_used, clippy::indexing_slicing)]
 
 use hrc_ukf::quat;
-use hrc_ukf::scenario::{self, Corruption, Scenario, rotation_error_rad};
-use hrc_ukf::tracker::{Layout, PAPER_DT_S, PaperParams, QuaternionParams, Tracker, TrackerModel};
+use hrc_ukf::scenario::{self, Corruption, TrackingScenario, rotation_error_rad};
+use hrc_ukf::tracker::{
+    FilterLayout, PAPER_DT_S, PaperParams, QuaternionParams, Tracker, TrackerModel,
+};
 
 /// Mean and max rotation error (degrees) and the smallest quaternion norm.
-fn quality(tracker: &mut Tracker, s: &Scenario) -> hrc_ukf::Result<(f64, f64, f64)> {
+fn quality(tracker: &mut Tracker, s: &TrackingScenario) -> hrc_ukf::Result<(f64, f64, f64)> {
     let (mut sum, mut max, mut min_norm, mut n) = (0.0, 0.0f64, f64::INFINITY, 0.0);
     for (row, truth) in s.rows[1..].iter().zip(&s.truth[1..]) {
         tracker.step(PAPER_DT_S, &row.omega_radps, &row.z)?;
@@ -65,7 +67,7 @@ fn main() -> hrc_ukf::Result<()> {
                     q,
                     ..PaperParams::default()
                 };
-                let mut t = Tracker::paper(model, Layout::Joint, &s.rows[0].z, params)?;
+                let mut t = Tracker::paper(model, FilterLayout::Joint, &s.rows[0].z, params)?;
                 let (mean, max, norm) = quality(&mut t, &s)?;
                 println!("| {label} | {model:?} | {q} I | {mean:.2} | {max:.2} | {norm:.3} |");
             }

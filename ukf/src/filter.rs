@@ -18,10 +18,10 @@
 //! uses `dts[k]`, no input, and plain `+`); `batch_filter` takes per-step inputs and time
 //! steps. Every step checks its inputs and outputs and leaves the state untouched on error.
 
-use faer::{Accum, MatMut, MatRef, Par};
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::{Error, Result, check_finite, first_non_finite};
+use crate::kernel;
 use crate::model::ManifoldModel;
 use crate::sigma::{SigmaPoints, SigmaWeights};
 use crate::sqrt::{SqrtConfig, regularised_cholesky};
@@ -75,6 +75,21 @@ pub struct BatchOutput<const N: usize, const D: usize> {
 }
 
 /// Sigma points and safeguards of a filter.
+///
+/// **`UkfConfig::default()` is the paper's configuration, not filterpy's:** besides Merwe's
+/// points (alpha = 1e-3, beta = 2, kappa = 0) it takes [`SqrtConfig::PAPER`], which adds
+/// `1e-8 I` to the matrix whose square root draws the sigma points. For filterpy's
+/// `UnscentedKalmanFilter` exactly, take [`SqrtConfig::PLAIN`] (no jitter; a failed Cholesky
+/// factorisation, where filterpy would raise, is repaired and counted instead):
+///
+/// ```
+/// use hrc_ukf::{SigmaPoints, SqrtConfig, UkfConfig};
+///
+/// // filterpy: MerweScaledSigmaPoints(n, alpha=1e-3, beta=2., kappa=0.)
+/// let filterpy = UkfConfig { sqrt: SqrtConfig::PLAIN, ..UkfConfig::default() };
+/// assert_eq!(filterpy.points, SigmaPoints::Merwe { alpha: 1e-3, beta: 2.0, kappa: 0.0 });
+/// assert_eq!(filterpy.sqrt.jitter, 0.0);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UkfConfig {
     /// The sigma-point set.
@@ -85,7 +100,7 @@ pub struct UkfConfig {
 
 impl Default for UkfConfig {
     /// Merwe points with alpha = 1e-3, beta = 2, kappa = 0 and the `+ 1e-8 I` regulariser
-    /// (the paper's configuration).
+    /// (the paper's configuration; filterpy's has no regulariser: [`SqrtConfig::PLAIN`]).
     fn default() -> Self {
         Self {
             points: SigmaPoints::PAPER,
@@ -392,17 +407,10 @@ where
         let y = self.model.measurement_residual(z, &zp);
         let x = self.model.state_add(&self.x, &kt.tr_mul(&y));
         let mut p = self.p;
-        if D * D * E < FAER_MIN_MULADDS {
+        if D * D * E < kernel::MIN_MULADDS {
             p -= pxz * kt;
         } else {
-            faer::linalg::matmul::matmul(
-                MatMut::from_column_major_slice_mut(p.as_mut_slice(), D, D),
-                Accum::Add,
-                MatRef::from_column_major_slice(pxz.as_slice(), D, E),
-                MatRef::from_column_major_slice(kt.as_slice(), E, D),
-                -1.0,
-                Par::Seq,
-            );
+            kernel::sub_product(p.as_mut_slice(), pxz.as_slice(), kt.as_slice(), D, E, D);
         }
         if let Some(index) = first_non_finite(x.as_slice().iter().chain(p.as_slice().iter())) {
             return Err(Error::NonFinite {
@@ -526,14 +534,10 @@ where
     }
 }
 
-/// Below this many multiply-adds the gain solve and the covariance update use nalgebra's
-/// fixed-size routines, whose call overhead is lower than faer's.
-const FAER_MIN_MULADDS: usize = 8 * 1024;
-
 /// Residuals of the sigma points, kept twice so that each covariance is one matrix product:
 /// as weighted columns (`w_i r_i`, a K x count column-major buffer) and as rows (`r_i^T`, a
-/// count x K column-major buffer). The products run on faer's kernels, chosen at run time for
-/// the processor and allocation-free in the steady state (the crate's allocation test).
+/// count x K column-major buffer). The products run on [`kernel::product`], allocation-free in
+/// the steady state (the crate's allocation test).
 #[derive(Debug, Clone)]
 struct Residuals<const K: usize> {
     count: usize,
@@ -571,39 +575,28 @@ impl<const K: usize> Residuals<K> {
     #[inline]
     fn covariance_with<const C: usize>(&self, other: &Residuals<C>) -> SMatrix<f64, K, C> {
         let mut m = SMatrix::<f64, K, C>::zeros();
-        let a = MatRef::from_column_major_slice(&self.weighted_columns, K, self.count);
-        let b = MatRef::from_column_major_slice(&other.rows, other.count, C);
-        let out = MatMut::from_column_major_slice_mut(m.as_mut_slice(), K, C);
-        faer::linalg::matmul::matmul(out, Accum::Replace, a, b, 1.0, Par::Seq);
+        kernel::product(
+            m.as_mut_slice(),
+            &self.weighted_columns,
+            &other.rows,
+            K,
+            self.count.min(other.count),
+            C,
+        );
         m
     }
 }
 
 /// The transposed gain `K^T = S^-1 Pxz^T`, from `S = L L^T` by two triangular solves with
-/// all of `Pxz^T`'s columns at once (faer). A matrix `S` that is not numerically SPD falls
-/// back to its inverse.
+/// all of `Pxz^T`'s columns at once. A matrix `S` that is not numerically SPD falls back to
+/// its inverse.
 fn solve_gain_transposed<const D: usize, const E: usize>(
     s: &SMatrix<f64, E, E>,
     pxz: &SMatrix<f64, D, E>,
 ) -> Option<SMatrix<f64, E, D>> {
     let mut kt = pxz.transpose();
     match s.cholesky() {
-        Some(chol) if D * E * E < FAER_MIN_MULADDS => chol.solve_mut(&mut kt),
-        Some(chol) => {
-            let l = chol.l_dirty();
-            let lf = MatRef::from_column_major_slice(l.as_slice(), E, E);
-            let mut rhs = MatMut::from_column_major_slice_mut(kt.as_mut_slice(), E, D);
-            faer::linalg::triangular_solve::solve_lower_triangular_in_place(
-                lf,
-                rhs.as_mut(),
-                Par::Seq,
-            );
-            faer::linalg::triangular_solve::solve_upper_triangular_in_place(
-                lf.transpose(),
-                rhs,
-                Par::Seq,
-            );
-        }
+        Some(chol) => chol.solve_mut(&mut kt),
         None => kt = s.try_inverse()? * kt,
     }
     Some(kt).filter(|k| k.as_slice().iter().all(|v| v.is_finite()))

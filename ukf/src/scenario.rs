@@ -19,7 +19,7 @@ pub struct Corruption {
 
 /// A simulated sequence: the measurements and the truth.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Scenario {
+pub struct TrackingScenario {
     /// Measurements in replay form (row 0 holds the initial measured pose).
     pub rows: Vec<InputRow>,
     /// The true pose of every body at every row.
@@ -47,7 +47,7 @@ impl Rng {
 
 /// `steps` frames at 30 Hz of lifting-like motions with turning wrists.
 #[must_use]
-pub fn lifting(steps: usize, seed: u64, corruption: Corruption) -> Scenario {
+pub fn lifting(steps: usize, seed: u64, corruption: Corruption) -> TrackingScenario {
     let mut rng = Rng(seed);
     let mut q: [Quat; BODIES] =
         [[0.0, 0.0, 0.3], [0.2, -0.1, 0.0], [-0.2, 0.1, 0.5]].map(|v| quat::exp(&v));
@@ -106,7 +106,7 @@ pub fn lifting(steps: usize, seed: u64, corruption: Corruption) -> Scenario {
         });
         truth.push(true_poses);
     }
-    Scenario { rows, truth }
+    TrackingScenario { rows, truth }
 }
 
 /// The rotation angle between two orientations, radians (sign and norm of `estimate`

@@ -21,12 +21,14 @@ pub struct SqrtConfig {
 }
 
 impl SqrtConfig {
-    /// The paper's regulariser: `+ 1e-8 I`, eigenvalues clipped at 1e-8.
+    /// The paper's regulariser: `+ 1e-8 I`, eigenvalues clipped at 1e-8 (what
+    /// `UkfConfig::default()` uses).
     pub const PAPER: Self = Self {
         jitter: 1e-8,
         eigen_floor: 1e-8,
     };
-    /// No jitter; repair only when the factorisation fails (eigenvalues clipped at 1e-12).
+    /// No jitter; repair only when the factorisation fails (eigenvalues clipped at 1e-12):
+    /// filterpy's behaviour wherever filterpy succeeds.
     pub const PLAIN: Self = Self {
         jitter: 0.0,
         eigen_floor: 1e-12,

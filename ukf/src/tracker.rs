@@ -14,7 +14,7 @@
 //!   in rotation-vector space so `q` and `-q` measure the same rotation, and Q from physical
 //!   acceleration noise. One filter per body: the bodies are independent.
 //!
-//! The paper models are also offered as three 10-state filters ([`Layout::PerBody`]); the
+//! The paper models are also offered as three 10-state filters ([`FilterLayout::PerBody`]); the
 //! model is linear in the state, so they are exact when the regulariser is scaled with the
 //! dimension (`jitter * 10 / 30`: the jitter is added to `alpha^2 n P`).
 
@@ -95,10 +95,10 @@ pub enum TrackerModel {
     Quaternion,
 }
 
-/// One joint filter for all bodies, or one filter per body (paper models; the quaternion
-/// model is always per body).
+/// How the tracker's bodies are split into filters: one joint filter for all bodies, or one
+/// filter per body (paper models; the quaternion model is always per body).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Layout {
+pub enum FilterLayout {
     /// One 30-state filter, as the paper (default).
     #[default]
     Joint,
@@ -549,13 +549,13 @@ impl Tracker {
     /// A tracker in the paper's joint layout (or per body for the quaternion model), started
     /// at `initial` with zero velocity and the model's P0.
     pub fn new(model: TrackerModel, initial: &[BodyPose; BODIES]) -> Result<Self> {
-        Self::with_layout(model, Layout::Joint, initial)
+        Self::with_layout(model, FilterLayout::Joint, initial)
     }
 
     /// A tracker with a chosen layout (ignored by the quaternion model, always per body).
     pub fn with_layout(
         model: TrackerModel,
-        layout: Layout,
+        layout: FilterLayout,
         initial: &[BodyPose; BODIES],
     ) -> Result<Self> {
         if model == TrackerModel::Quaternion {
@@ -568,7 +568,7 @@ impl Tracker {
     /// ([`Tracker::quaternion`]) and is an error here.
     pub fn paper(
         model: TrackerModel,
-        layout: Layout,
+        layout: FilterLayout,
         initial: &[BodyPose; BODIES],
         params: PaperParams,
     ) -> Result<Self> {
@@ -594,7 +594,7 @@ impl Tracker {
             (TrackerModel::Quaternion, _) => {
                 return Self::quaternion(initial, QuaternionParams::default());
             }
-            (_, Layout::Joint) => {
+            (_, FilterLayout::Joint) => {
                 let mut x0 = SVector::<f64, 30>::zeros();
                 for (block, pose) in x0.as_mut_slice().chunks_exact_mut(10).zip(initial) {
                     block.copy_from_slice(&paper_initial(pose));
@@ -612,7 +612,7 @@ impl Tracker {
                     config,
                 )?))
             }
-            (_, Layout::PerBody) => {
+            (_, FilterLayout::PerBody) => {
                 // The jitter is added to alpha^2 n P: scaled by 10/30 it is the joint filter's.
                 let scale = 10.0 / 30.0;
                 let sqrt = SqrtConfig {

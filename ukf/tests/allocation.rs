@@ -11,7 +11,7 @@
 use std::alloc::System;
 
 use hrc_ukf::scenario::{self, Corruption};
-use hrc_ukf::tracker::{Layout, PAPER_DT_S, PaperParams, Tracker, TrackerModel};
+use hrc_ukf::tracker::{FilterLayout, PAPER_DT_S, PaperParams, Tracker, TrackerModel};
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 
 #[global_allocator]
@@ -41,7 +41,7 @@ fn steps_allocate_nothing() {
             "paper per body",
             Tracker::paper(
                 TrackerModel::Paper,
-                Layout::PerBody,
+                FilterLayout::PerBody,
                 &s.rows[0].z,
                 PaperParams::default(),
             )

@@ -8,9 +8,9 @@
 )]
 
 use hrc_ukf::quat;
-use hrc_ukf::scenario::{self, Corruption, Scenario, rotation_error_rad};
+use hrc_ukf::scenario::{self, Corruption, TrackingScenario, rotation_error_rad};
 use hrc_ukf::tracker::{
-    BODIES, Layout, PAPER_DT_S, PaperParams, QuaternionParams, Tracker, TrackerModel,
+    BODIES, FilterLayout, PAPER_DT_S, PaperParams, QuaternionParams, Tracker, TrackerModel,
 };
 
 const CLEAN: Corruption = Corruption {
@@ -19,7 +19,10 @@ const CLEAN: Corruption = Corruption {
     flip_period: 0,
 };
 
-fn run(tracker: &mut Tracker, s: &Scenario) -> Vec<[hrc_ukf::tracker::BodyEstimate; BODIES]> {
+fn run(
+    tracker: &mut Tracker,
+    s: &TrackingScenario,
+) -> Vec<[hrc_ukf::tracker::BodyEstimate; BODIES]> {
     s.rows[1..]
         .iter()
         .map(|row| {
@@ -32,7 +35,7 @@ fn run(tracker: &mut Tracker, s: &Scenario) -> Vec<[hrc_ukf::tracker::BodyEstima
 /// Rotation error statistics (mean and max, degrees) and the smallest quaternion norm.
 fn orientation_quality(
     estimates: &[[hrc_ukf::tracker::BodyEstimate; BODIES]],
-    s: &Scenario,
+    s: &TrackingScenario,
 ) -> (f64, f64, f64) {
     let mut errors = Vec::new();
     let mut min_norm = f64::INFINITY;
@@ -57,9 +60,10 @@ fn paper_per_body_filters_equal_the_joint_filter() {
                 ..PaperParams::default()
             },
         ] {
-            let mut joint = Tracker::paper(model, Layout::Joint, &s.rows[0].z, params).unwrap();
+            let mut joint =
+                Tracker::paper(model, FilterLayout::Joint, &s.rows[0].z, params).unwrap();
             let mut per_body =
-                Tracker::paper(model, Layout::PerBody, &s.rows[0].z, params).unwrap();
+                Tracker::paper(model, FilterLayout::PerBody, &s.rows[0].z, params).unwrap();
             let (a, b) = (run(&mut joint, &s), run(&mut per_body, &s));
             let mut worst = 0.0f64;
             for (ea, eb) in a.iter().zip(&b) {
@@ -172,8 +176,8 @@ fn sign_flips_break_the_paper_model_but_not_the_quaternion_model() {
         q: 1e-3,
         ..PaperParams::default()
     };
-    let paper_run = |model, s: &Scenario| {
-        let mut t = Tracker::paper(model, Layout::Joint, &s.rows[0].z, tight).unwrap();
+    let paper_run = |model, s: &TrackingScenario| {
+        let mut t = Tracker::paper(model, FilterLayout::Joint, &s.rows[0].z, tight).unwrap();
         orientation_quality(&run(&mut t, s), s)
     };
     let (c_mean, c_max, c_norm) = paper_run(TrackerModel::Paper, &clean);
@@ -233,7 +237,7 @@ fn bad_inputs_are_errors_and_leave_the_state_unchanged() {
     assert!(
         Tracker::paper(
             TrackerModel::Paper,
-            Layout::Joint,
+            FilterLayout::Joint,
             &s.rows[0].z,
             PaperParams {
                 q: -1.0,
@@ -266,7 +270,7 @@ fn partial_steps_predict_the_missing_bodies_only() {
     let dt = 1.0 / 30.0;
     let rates = [[0.0; 3]; 3];
     for model in [TrackerModel::Quaternion, TrackerModel::Paper] {
-        let layout = hrc_ukf::tracker::Layout::PerBody;
+        let layout = hrc_ukf::tracker::FilterLayout::PerBody;
         let mut full = Tracker::with_layout(model, layout, &start).unwrap();
         let mut partial = full.clone();
         let mut moved = start;
