@@ -22,7 +22,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hrc_owas::stream::SummaryAccumulator;
-use hrc_owas::synth::BodyPose;
+use hrc_owas::synth::SynthPosture;
 use hrc_owas::{
     FrameAssessment, Keypoint, Layout, Load, PostureClassifier, PostureCode, Skeleton,
     StreamConfig, StreamingClassifier, WeightedScore,
@@ -37,7 +37,7 @@ fn poses() -> Vec<Vec<Keypoint>> {
         .map(|i| {
             let u = i as f64 / 1000.0;
             let s = (2.0 * PI * u).sin().abs();
-            let mut pose = BodyPose::standing()
+            let mut pose = SynthPosture::standing()
                 .with_trunk(
                     70.0 * DEG * s,
                     10.0 * DEG * (6.0 * u).sin(),

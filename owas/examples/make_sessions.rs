@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use hrc_owas::session::SkeletonSession;
-use hrc_owas::synth::BodyPose;
+use hrc_owas::synth::SynthPosture;
 use hrc_owas::{Keypoint, Layout};
 
 const FPS: f64 = 30.0;
@@ -40,7 +40,7 @@ fn ease(t: f64) -> f64 {
 }
 
 /// One phase of a script: a duration and the pose at time `u` in [0, 1] within it.
-type Phase<'a> = (f64, &'a dyn Fn(f64) -> BodyPose);
+type Phase<'a> = (f64, &'a dyn Fn(f64) -> SynthPosture);
 
 fn record(
     layout: Layout,
@@ -82,10 +82,10 @@ fn record(
 /// Standing, a squat lift with a bent back held for five seconds, rising, a few steps of carry
 /// and an above-shoulder placement.
 fn lifting() -> SkeletonSession {
-    let stand = BodyPose::standing();
+    let stand = SynthPosture::standing();
     let bend = |u: f64| {
         let e = ease(u);
-        BodyPose::standing()
+        SynthPosture::standing()
             .with_trunk(55.0 * DEG * e, 0.0, 0.0)
             .with_legs(70.0 * DEG * e, 95.0 * DEG * e)
             .with_arms(60.0 * DEG * e, 60.0 * DEG * e)
@@ -96,7 +96,7 @@ fn lifting() -> SkeletonSession {
     let place = |u: f64| {
         let e = ease(u);
         let mut pose =
-            BodyPose::standing().with_arms((40.0 + 120.0 * e) * DEG, (40.0 + 120.0 * e) * DEG);
+            SynthPosture::standing().with_arms((40.0 + 120.0 * e) * DEG, (40.0 + 120.0 * e) * DEG);
         pose.position_m = [0.0, 2.0];
         pose
     };
@@ -118,11 +118,11 @@ fn lifting() -> SkeletonSession {
 }
 
 /// A walking pose at time `t_s`, 1 m/s along +y, starting at `y0_m`.
-fn walking_pose(t_s: f64, y0_m: f64) -> BodyPose {
+fn walking_pose(t_s: f64, y0_m: f64) -> SynthPosture {
     let phase = 2.0 * PI * 0.9 * t_s; // 0.9 strides per second
     let swing = |s: f64| 25.0 * DEG * s;
     let knee = |s: f64| if s > 0.0 { 50.0 * DEG * s } else { 5.0 * DEG };
-    let mut pose = BodyPose::standing();
+    let mut pose = SynthPosture::standing();
     pose.position_m = [0.0, y0_m + 1.0 * t_s];
     pose.left_hip_flexion_rad = swing(phase.sin());
     pose.right_hip_flexion_rad = swing(-phase.sin());
@@ -137,7 +137,7 @@ fn walking_pose(t_s: f64, y0_m: f64) -> BodyPose {
 fn walking() -> SkeletonSession {
     let walk = |u: f64| walking_pose(u * 4.0, 0.0).with_arms(45.0 * DEG, 45.0 * DEG);
     let stop = |_u: f64| {
-        let mut pose = BodyPose::standing().with_arms(45.0 * DEG, 45.0 * DEG);
+        let mut pose = SynthPosture::standing().with_arms(45.0 * DEG, 45.0 * DEG);
         pose.position_m = [0.0, 4.0];
         pose
     };
@@ -156,12 +156,12 @@ fn walking() -> SkeletonSession {
 fn shelving() -> SkeletonSession {
     let reach = |u: f64| {
         let e = ease(u.min(0.5) * 2.0);
-        BodyPose::standing()
+        SynthPosture::standing()
             .with_trunk(0.0, 0.0, 35.0 * DEG * e)
             .with_arms(100.0 * DEG + 70.0 * DEG * e, 30.0 * DEG + 140.0 * DEG * e)
     };
     let kneel = |_u: f64| {
-        let mut pose = BodyPose::standing()
+        let mut pose = SynthPosture::standing()
             .with_trunk(25.0 * DEG, 0.0, 0.0)
             .with_arms(70.0 * DEG, 20.0 * DEG);
         pose.left_hip_flexion_rad = 90.0 * DEG;
@@ -171,7 +171,8 @@ fn shelving() -> SkeletonSession {
         pose.pelvis_height_m = Some(0.52);
         pose
     };
-    let side_bend = |u: f64| BodyPose::standing().with_trunk(0.0, 30.0 * DEG * ease(u * 2.0), 0.0);
+    let side_bend =
+        |u: f64| SynthPosture::standing().with_trunk(0.0, 30.0 * DEG * ease(u * 2.0), 0.0);
     record(
         Layout::MediaPipe33,
         Some(25.0),

@@ -273,10 +273,10 @@ const DEGENERATE_M: f64 = 1e-6;
 ///
 /// ```
 /// use hrc_owas::{Keypoint, Layout, Legs, PostureClassifier, Skeleton};
-/// use hrc_owas::synth::BodyPose;
+/// use hrc_owas::synth::SynthPosture;
 ///
 /// let classifier = PostureClassifier::default();
-/// let keypoints = BodyPose::standing().keypoints(Layout::Coco17);
+/// let keypoints = SynthPosture::standing().keypoints(Layout::Coco17);
 /// let estimate = classifier.classify(&Skeleton::new(Layout::Coco17, &keypoints)?, None);
 /// assert_eq!(estimate.legs, Some(Legs::TwoStraight));
 /// assert_eq!(estimate.code(), None); // the load is unknown

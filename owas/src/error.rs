@@ -76,10 +76,113 @@ pub enum Error {
         /// The previous timestamp, in seconds.
         previous_s: f64,
     },
-    /// A skeleton-session file that is malformed.
-    #[error("invalid skeleton session: {0}")]
-    InvalidSession(String),
+    /// A skeleton-session file that is not JSON, or whose JSON does not have the session's
+    /// fields.
+    #[cfg(feature = "serde")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "serde")))]
+    #[error(transparent)]
+    SessionJson(JsonError),
+    /// A skeleton session whose frame rate is not a positive number.
+    #[error("invalid skeleton session: fps must be > 0, got {fps}")]
+    InvalidFrameRate {
+        /// The frame rate that was given, frames per second.
+        fps: f64,
+    },
+    /// A skeleton session whose frame rate is so small that its frame times overflow.
+    #[error("invalid skeleton session: fps {fps} gives frame times that are not finite")]
+    FrameTimesNotFinite {
+        /// The frame rate that was given, frames per second.
+        fps: f64,
+    },
+    /// A frame of a skeleton session with another number of joints than its layout has.
+    #[error(
+        "invalid skeleton session: frame {frame}: layout {layout} needs {expected} joints, got {got}"
+    )]
+    SessionJointCount {
+        /// The frame's index.
+        frame: usize,
+        /// The layout's name.
+        layout: &'static str,
+        /// The number of joints the layout has.
+        expected: usize,
+        /// The number of joints in the frame.
+        got: usize,
+    },
+    /// A joint of a skeleton session that is neither `[x, y, z]`, `[x, y, z, confidence]`
+    /// with a confidence in [0, 1], nor `null`.
+    #[error("invalid skeleton session: frame {frame}, joint {joint}: {problem}")]
+    InvalidSessionJoint {
+        /// The frame's index.
+        frame: usize,
+        /// The joint's index in the layout.
+        joint: usize,
+        /// What is wrong with it.
+        problem: JointProblem,
+    },
 }
+
+/// What is wrong with a joint of a skeleton session ([`Error::InvalidSessionJoint`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum JointProblem {
+    /// A confidence outside [0, 1] (or not a number).
+    Confidence(f64),
+    /// Neither 3 nor 4 numbers.
+    ValueCount(usize),
+}
+
+impl std::fmt::Display for JointProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Confidence(c) => write!(f, "confidence {c} is outside [0, 1]"),
+            Self::ValueCount(n) => write!(
+                f,
+                "expected [x, y, z] or [x, y, z, confidence], got {n} numbers"
+            ),
+        }
+    }
+}
+
+/// serde_json's error, wrapped by [`Error::SessionJson`]: shared, so that [`Error`] stays
+/// `Clone`, and equal to another when the two say the same (message, line and column).
+#[cfg(feature = "serde")]
+#[cfg_attr(docsrs, doc(cfg(feature = "serde")))]
+#[derive(Debug, Clone)]
+pub struct JsonError(std::sync::Arc<serde_json::Error>);
+
+#[cfg(feature = "serde")]
+impl JsonError {
+    /// The serde_json error (its line, column and category).
+    #[must_use]
+    pub fn get(&self) -> &serde_json::Error {
+        &self.0
+    }
+}
+
+#[cfg(feature = "serde")]
+impl From<serde_json::Error> for JsonError {
+    fn from(e: serde_json::Error) -> Self {
+        Self(std::sync::Arc::new(e))
+    }
+}
+
+#[cfg(feature = "serde")]
+impl PartialEq for JsonError {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.to_string() == other.0.to_string()
+    }
+}
+
+#[cfg(feature = "serde")]
+impl std::fmt::Display for JsonError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+// No `source`: serde_json's message already includes that of an I/O error it wraps.
+#[cfg(feature = "serde")]
+impl std::error::Error for JsonError {}
 
 /// The crate's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,4 +1,8 @@
 #![doc = include_str!("../README.md")]
+//!
+//! ## Feature flags
+#![doc = document_features::document_features!()]
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![deny(missing_docs)]
 
 pub mod classify;
@@ -6,6 +10,7 @@ pub mod codes;
 mod error;
 pub mod score;
 #[cfg(feature = "serde")]
+#[cfg_attr(docsrs, doc(cfg(feature = "serde")))]
 pub mod session;
 pub mod skeleton;
 pub mod stream;
@@ -15,7 +20,10 @@ pub mod time_based;
 
 pub use classify::{PostureClassifier, PostureEstimate, PostureMeasures, PostureThresholds};
 pub use codes::{ActionCategory, Arms, Back, BodyPart, Legs, Load, PostureCode};
-pub use error::{Error, Result};
+#[cfg(feature = "serde")]
+#[cfg_attr(docsrs, doc(cfg(feature = "serde")))]
+pub use error::JsonError;
+pub use error::{Error, JointProblem, Result};
 pub use score::{ScoreWeights, TableAgreement, WeightedScore};
 pub use skeleton::{Joint, Keypoint, Layout, Skeleton};
 pub use stream::{

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Load;
 use crate::codes::ActionCategory;
-use crate::error::{Error, Result};
+use crate::error::{Error, JointProblem, JsonError, Result};
 use crate::skeleton::{Keypoint, Layout, Skeleton};
 use crate::stream::{FrameAssessment, SessionSummary, StreamConfig, StreamingClassifier};
 
@@ -47,30 +47,24 @@ impl SkeletonSession {
     /// Parses and validates a session from JSON text.
     pub fn from_json_str(text: &str) -> Result<Self> {
         let raw: RawSession =
-            serde_json::from_str(text).map_err(|e| Error::InvalidSession(e.to_string()))?;
+            serde_json::from_str(text).map_err(|e| Error::SessionJson(JsonError::from(e)))?;
         Self::from_raw(raw)
     }
 
     /// Parses and validates a session from a reader.
     pub fn from_reader(reader: impl Read) -> Result<Self> {
         let raw: RawSession = serde_json::from_reader(std::io::BufReader::new(reader))
-            .map_err(|e| Error::InvalidSession(e.to_string()))?;
+            .map_err(|e| Error::SessionJson(JsonError::from(e)))?;
         Self::from_raw(raw)
     }
 
     fn from_raw(raw: RawSession) -> Result<Self> {
         let layout: Layout = raw.layout.parse()?;
         if !(raw.fps.is_finite() && raw.fps > 0.0) {
-            return Err(Error::InvalidSession(format!(
-                "fps must be > 0, got {}",
-                raw.fps
-            )));
+            return Err(Error::InvalidFrameRate { fps: raw.fps });
         }
         if !(raw.frames.len() as f64 / raw.fps).is_finite() {
-            return Err(Error::InvalidSession(format!(
-                "fps {} gives frame times that are not finite",
-                raw.fps
-            )));
+            return Err(Error::FrameTimesNotFinite { fps: raw.fps });
         }
         if let Some(load_kg) = raw.load_kg {
             Load::from_kg(load_kg)?;
@@ -79,10 +73,12 @@ impl SkeletonSession {
         let mut frames = Vec::with_capacity(raw.frames.len());
         for (f, joints) in raw.frames.into_iter().enumerate() {
             if joints.len() != expected {
-                return Err(Error::InvalidSession(format!(
-                    "frame {f}: layout {layout} needs {expected} joints, got {}",
-                    joints.len()
-                )));
+                return Err(Error::SessionJointCount {
+                    frame: f,
+                    layout: layout.name(),
+                    expected,
+                    got: joints.len(),
+                });
             }
             let keypoints = joints
                 .into_iter()
@@ -93,13 +89,16 @@ impl SkeletonSession {
                     Some(&[x, y, z, c]) if (0.0..=1.0).contains(&c) => {
                         Ok(Keypoint::with_confidence([x, y, z], c))
                     }
-                    Some(&[_, _, _, c]) => Err(Error::InvalidSession(format!(
-                        "frame {f}, joint {j}: confidence {c} is outside [0, 1]"
-                    ))),
-                    Some(values) => Err(Error::InvalidSession(format!(
-                        "frame {f}, joint {j}: expected [x, y, z] or [x, y, z, confidence], got {} numbers",
-                        values.len()
-                    ))),
+                    Some(&[_, _, _, c]) => Err(Error::InvalidSessionJoint {
+                        frame: f,
+                        joint: j,
+                        problem: JointProblem::Confidence(c),
+                    }),
+                    Some(values) => Err(Error::InvalidSessionJoint {
+                        frame: f,
+                        joint: j,
+                        problem: JointProblem::ValueCount(values.len()),
+                    }),
                 })
                 .collect::<Result<Vec<_>>>()?;
             frames.push(keypoints);
@@ -140,7 +139,7 @@ impl SkeletonSession {
             load_kg: self.load_kg,
             frames,
         };
-        serde_json::to_string(&raw).map_err(|e| Error::InvalidSession(e.to_string()))
+        serde_json::to_string(&raw).map_err(|e| Error::SessionJson(JsonError::from(e)))
     }
 
     /// Runs the streaming classifier over every frame (frame `i` at `i / fps` seconds).

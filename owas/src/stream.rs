@@ -387,10 +387,10 @@ struct MotionSample {
 ///
 /// ```
 /// use hrc_owas::{Layout, Load, Skeleton, StreamingClassifier, StreamConfig};
-/// use hrc_owas::synth::BodyPose;
+/// use hrc_owas::synth::SynthPosture;
 ///
 /// let mut stream = StreamingClassifier::new(StreamConfig::default())?;
-/// let keypoints = BodyPose::standing().keypoints(Layout::Coco17);
+/// let keypoints = SynthPosture::standing().keypoints(Layout::Coco17);
 /// for frame in 0..90 {
 ///     let skeleton = Skeleton::new(Layout::Coco17, &keypoints)?;
 ///     stream.push(frame as f64 / 30.0, &skeleton, Some(Load::UpTo10Kg))?;

@@ -56,7 +56,7 @@ impl Default for BodyDimensions {
 /// Joint angles and placement of the figure; all angles in radians.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct BodyPose {
+pub struct SynthPosture {
     /// Segment lengths.
     pub dimensions: BodyDimensions,
     /// Horizontal position of the mid-hip in the world, metres.
@@ -136,7 +136,7 @@ type V = Vector3<f64>;
 const LEFT: usize = 0;
 const RIGHT: usize = 1;
 
-impl BodyPose {
+impl SynthPosture {
     /// Standing upright on two straight legs, arms hanging, facing +y at the origin.
     #[must_use]
     pub fn standing() -> Self {

@@ -4,7 +4,7 @@
 
 use std::f64::consts::PI;
 
-use hrc_owas::synth::BodyPose;
+use hrc_owas::synth::SynthPosture;
 use hrc_owas::{
     Arms, Back, Joint, Keypoint, Layout, Legs, Load, PostureClassifier, PostureEstimate,
     PostureThresholds, Skeleton,
@@ -12,14 +12,14 @@ use hrc_owas::{
 
 const DEG: f64 = PI / 180.0;
 
-fn classify_in(layout: Layout, pose: &BodyPose) -> PostureEstimate {
+fn classify_in(layout: Layout, pose: &SynthPosture) -> PostureEstimate {
     let keypoints = pose.keypoints(layout);
     let skeleton = Skeleton::new(layout, &keypoints).expect("layout-sized skeleton");
     PostureClassifier::default().classify(&skeleton, Some(Load::UpTo10Kg))
 }
 
 /// Classifies in every layout, checks they agree, returns the (back, arms, legs) codes.
-fn codes(pose: BodyPose) -> (Option<Back>, Option<Arms>, Option<Legs>) {
+fn codes(pose: SynthPosture) -> (Option<Back>, Option<Arms>, Option<Legs>) {
     let results: Vec<_> = Layout::ALL
         .iter()
         .map(|&layout| {
@@ -36,7 +36,7 @@ fn codes(pose: BodyPose) -> (Option<Back>, Option<Arms>, Option<Legs>) {
 
 #[test]
 fn standing_upright_is_1_1_2() {
-    let pose = BodyPose::standing();
+    let pose = SynthPosture::standing();
     assert_eq!(
         codes(pose),
         (
@@ -52,7 +52,7 @@ fn standing_upright_is_1_1_2() {
 
 #[test]
 fn measured_trunk_angles_are_the_built_ones() {
-    let mut pose = BodyPose::standing().with_trunk(35.0 * DEG, 12.0 * DEG, -25.0 * DEG);
+    let mut pose = SynthPosture::standing().with_trunk(35.0 * DEG, 12.0 * DEG, -25.0 * DEG);
     pose.heading_rad = 1.1; // facing any direction
     pose.position_m = [3.0, -2.0];
     let m = classify_in(Layout::MediaPipe33, &pose).measures;
@@ -65,7 +65,7 @@ fn measured_trunk_angles_are_the_built_ones() {
 #[test]
 fn back_flexion_side_bend_and_twist_are_separate() {
     let back = |f: f64, l: f64, t: f64| {
-        codes(BodyPose::standing().with_trunk(f * DEG, l * DEG, t * DEG)).0
+        codes(SynthPosture::standing().with_trunk(f * DEG, l * DEG, t * DEG)).0
     };
     assert_eq!(back(19.0, 0.0, 0.0), Some(Back::Straight));
     assert_eq!(back(21.0, 0.0, 0.0), Some(Back::Bent));
@@ -97,7 +97,7 @@ fn side_bend_can_be_ignored() {
         ..Default::default()
     };
     let classifier = PostureClassifier::new(t).expect("valid thresholds");
-    let keypoints = BodyPose::standing()
+    let keypoints = SynthPosture::standing()
         .with_trunk(0.0, 30.0 * DEG, 0.0)
         .keypoints(Layout::Coco17);
     let skeleton = Skeleton::new(Layout::Coco17, &keypoints).expect("17 joints");
@@ -109,36 +109,36 @@ fn side_bend_can_be_ignored() {
 
 #[test]
 fn arms_at_or_above_shoulder_level() {
-    let arms = |l: f64, r: f64| codes(BodyPose::standing().with_arms(l * DEG, r * DEG)).1;
+    let arms = |l: f64, r: f64| codes(SynthPosture::standing().with_arms(l * DEG, r * DEG)).1;
     assert_eq!(arms(0.0, 80.0), Some(Arms::BothBelow));
     assert_eq!(arms(0.0, 95.0), Some(Arms::OneAtOrAbove));
     assert_eq!(arms(170.0, 10.0), Some(Arms::OneAtOrAbove));
     assert_eq!(arms(120.0, 150.0), Some(Arms::BothAtOrAbove));
     // The wrist alone above the shoulder also counts: elbow low, forearm raised.
-    let mut pose = BodyPose::standing().with_arms(60.0 * DEG, 0.0);
+    let mut pose = SynthPosture::standing().with_arms(60.0 * DEG, 0.0);
     pose.left_elbow_flexion_rad = 100.0 * DEG;
     assert_eq!(codes(pose).1, Some(Arms::OneAtOrAbove));
 }
 
 #[test]
 fn leg_postures() {
-    let legs = |pose: BodyPose| codes(pose).2;
+    let legs = |pose: SynthPosture| codes(pose).2;
     assert_eq!(
-        legs(BodyPose::standing().with_legs(5.0 * DEG, 10.0 * DEG)),
+        legs(SynthPosture::standing().with_legs(5.0 * DEG, 10.0 * DEG)),
         Some(Legs::TwoStraight)
     );
     // Squat: thighs forward 70 degrees, knees 95 degrees.
     assert_eq!(
-        legs(BodyPose::standing().with_legs(70.0 * DEG, 95.0 * DEG)),
+        legs(SynthPosture::standing().with_legs(70.0 * DEG, 95.0 * DEG)),
         Some(Legs::TwoBent)
     );
     // Deep squat, hips below the knees.
     assert_eq!(
-        legs(BodyPose::standing().with_legs(110.0 * DEG, 140.0 * DEG)),
+        legs(SynthPosture::standing().with_legs(110.0 * DEG, 140.0 * DEG)),
         Some(Legs::TwoBent)
     );
     // One foot lifted (hip and knee of the left leg flexed), right leg straight.
-    let mut one = BodyPose::standing();
+    let mut one = SynthPosture::standing();
     one.left_hip_flexion_rad = 40.0 * DEG;
     one.left_knee_flexion_rad = 80.0 * DEG;
     assert_eq!(legs(one), Some(Legs::OneStraight));
@@ -147,18 +147,18 @@ fn leg_postures() {
     one.right_knee_flexion_rad = 45.0 * DEG;
     assert_eq!(legs(one), Some(Legs::OneBent));
     // Kneeling on the right knee.
-    let mut kneel = BodyPose::standing();
+    let mut kneel = SynthPosture::standing();
     kneel.left_hip_flexion_rad = 90.0 * DEG;
     kneel.left_knee_flexion_rad = 90.0 * DEG;
     kneel.right_knee_flexion_rad = 90.0 * DEG;
     kneel.pelvis_height_m = Some(0.52);
     assert_eq!(legs(kneel), Some(Legs::Kneeling));
     // Sitting on a chair: thighs horizontal, shanks vertical, pelvis 0.43 m behind the ankles.
-    let mut sit = BodyPose::standing().with_legs(90.0 * DEG, 90.0 * DEG);
+    let mut sit = SynthPosture::standing().with_legs(90.0 * DEG, 90.0 * DEG);
     sit.pelvis_height_m = Some(0.08 + 0.43);
     assert_eq!(legs(sit), Some(Legs::Sitting));
     // A single bent knee with both feet down (a lunge) is read conservatively as two bent.
-    let mut lunge = BodyPose::standing();
+    let mut lunge = SynthPosture::standing();
     lunge.left_hip_flexion_rad = 40.0 * DEG;
     lunge.left_knee_flexion_rad = 50.0 * DEG;
     lunge.right_hip_flexion_rad = -20.0 * DEG;
@@ -169,7 +169,7 @@ fn leg_postures() {
 #[test]
 fn missing_low_confidence_or_non_finite_joints_make_the_segment_unknown() {
     let layout = Layout::Coco17;
-    let base = BodyPose::standing().keypoints(layout);
+    let base = SynthPosture::standing().keypoints(layout);
     let with = |joint: Joint, k: Keypoint| {
         let mut kp = base.clone();
         kp[layout.index(joint)] = k;
@@ -215,7 +215,7 @@ fn all_missing_is_all_unknown_not_a_panic() {
 
 #[test]
 fn wrong_joint_count_and_bad_thresholds_are_errors() {
-    let kp = BodyPose::standing().keypoints(Layout::Coco17);
+    let kp = SynthPosture::standing().keypoints(Layout::Coco17);
     let err = Skeleton::new(Layout::Body25, &kp)
         .map(|_| ())
         .map_err(|e| e.to_string());
@@ -241,7 +241,7 @@ fn wrong_joint_count_and_bad_thresholds_are_errors() {
 fn feet_tucked_under_a_seat_need_the_pelvis_rule_disabled() {
     // Seated, thighs horizontal, shanks drawn back under the seat: the ankles are almost
     // below the hips, which the default reads as a squat.
-    let mut tucked = BodyPose::standing().with_legs(90.0 * DEG, 150.0 * DEG);
+    let mut tucked = SynthPosture::standing().with_legs(90.0 * DEG, 150.0 * DEG);
     tucked.pelvis_height_m = Some(0.08 + 0.43 * (60.0 * DEG).cos());
     assert_eq!(codes(tucked).2, Some(Legs::TwoBent));
     let t = PostureThresholds {

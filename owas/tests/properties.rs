@@ -4,7 +4,7 @@
 
 use proptest::prelude::*;
 
-use hrc_owas::synth::BodyPose;
+use hrc_owas::synth::SynthPosture;
 use hrc_owas::{Keypoint, Layout, Load, PostureClassifier, PostureCode, Skeleton, WeightedScore};
 
 fn code() -> impl Strategy<Value = PostureCode> {
@@ -74,7 +74,7 @@ proptest! {
         left_arm in 0.0f64..3.1, right_arm in 0.0f64..3.1, hip in 0.0f64..1.5, knee in 0.0f64..2.0,
         heading in -3.1f64..3.1,
     ) {
-        let mut pose = BodyPose::standing().with_trunk(flexion, lateral, twist).with_arms(left_arm, right_arm).with_legs(hip, knee);
+        let mut pose = SynthPosture::standing().with_trunk(flexion, lateral, twist).with_arms(left_arm, right_arm).with_legs(hip, knee);
         pose.heading_rad = heading;
         let results: Vec<_> = Layout::ALL.iter().map(|&layout| {
             let kp = pose.keypoints(layout);

@@ -181,3 +181,38 @@ fn a_tiny_fps_is_rejected() {
         "{err:?}"
     );
 }
+
+#[test]
+fn session_errors_are_typed() {
+    use hrc_owas::{Error, JointProblem};
+    let one_joint = r#"{"layout":"coco17","fps":30.0,"frames":[[[0,0,1]]]}"#;
+    assert_eq!(
+        SkeletonSession::from_json_str(one_joint).map(|_| ()),
+        Err(Error::SessionJointCount {
+            frame: 0,
+            layout: "coco17",
+            expected: 17,
+            got: 1
+        })
+    );
+    let confidence = format!(
+        r#"{{"layout":"coco17","fps":30.0,"frames":[[[0,0,1,1.5],{}]]}}"#,
+        vec!["[0,0,1]"; 16].join(",")
+    );
+    assert_eq!(
+        SkeletonSession::from_json_str(&confidence).map(|_| ()),
+        Err(Error::InvalidSessionJoint {
+            frame: 0,
+            joint: 0,
+            problem: JointProblem::Confidence(1.5)
+        })
+    );
+    // serde_json's error is kept (line and column), and its message is said once.
+    let Err(Error::SessionJson(json)) = SkeletonSession::from_json_str("{\"layout\":") else {
+        panic!("not a JSON error");
+    };
+    assert_eq!(json.get().line(), 1);
+    let err = Error::SessionJson(json);
+    assert!(std::error::Error::source(&err).is_none());
+    assert_eq!(err.to_string(), err.clone().to_string());
+}

@@ -4,7 +4,7 @@
 use std::f64::consts::PI;
 
 use hrc_owas::stream::MedianTie;
-use hrc_owas::synth::BodyPose;
+use hrc_owas::synth::SynthPosture;
 use hrc_owas::{
     ActionCategory, Error, FrameAssessment, Layout, Legs, Load, MedianSmoother, RiskSignal,
     Skeleton, StreamConfig, StreamingClassifier, SustainedRiskDetector,
@@ -14,7 +14,7 @@ const DEG: f64 = PI / 180.0;
 const FPS: f64 = 30.0;
 
 fn run(
-    poses: impl Iterator<Item = BodyPose>,
+    poses: impl Iterator<Item = SynthPosture>,
     load: Load,
 ) -> hrc_owas::Result<(Vec<FrameAssessment>, hrc_owas::SessionSummary)> {
     let mut stream = StreamingClassifier::new(StreamConfig::default())?;
@@ -31,9 +31,9 @@ fn run(
 }
 
 /// Walking at `speed_mps` along +y with alternating leg swing.
-fn walk(t_s: f64, speed_mps: f64) -> BodyPose {
+fn walk(t_s: f64, speed_mps: f64) -> SynthPosture {
     let phase = 2.0 * PI * 0.9 * t_s;
-    let mut pose = BodyPose::standing();
+    let mut pose = SynthPosture::standing();
     pose.position_m = [0.0, speed_mps * t_s];
     pose.left_hip_flexion_rad = 25.0 * DEG * phase.sin();
     pose.right_hip_flexion_rad = -25.0 * DEG * phase.sin();
@@ -77,7 +77,7 @@ fn standing_still_or_swaying_is_not_walking() -> hrc_owas::Result<()> {
     // Bending to lift moves the pelvis back 0.15 m, feet planted.
     let bend = (0..90).map(|i| {
         let u = i as f64 / 90.0;
-        let mut pose = BodyPose::standing().with_trunk(60.0 * DEG * u, 0.0, 0.0);
+        let mut pose = SynthPosture::standing().with_trunk(60.0 * DEG * u, 0.0, 0.0);
         pose.position_m = [0.0, -0.15 * u];
         pose
     });
@@ -169,14 +169,14 @@ fn sustained_risk_starts_after_the_minimum_duration_and_tolerates_short_gaps()
 #[test]
 fn summary_of_a_lift_session() -> hrc_owas::Result<()> {
     // 2 s standing, 5 s in a squat lift with a bent back (2142: category 3), 1 s standing.
-    let squat = BodyPose::standing()
+    let squat = SynthPosture::standing()
         .with_trunk(50.0 * DEG, 0.0, 0.0)
         .with_legs(70.0 * DEG, 95.0 * DEG);
     let poses = (0..240).map(|i| {
         if (60..210).contains(&i) {
             squat
         } else {
-            BodyPose::standing()
+            SynthPosture::standing()
         }
     });
     let (frames, summary) = run(poses, Load::UpTo20Kg)?;
@@ -214,7 +214,7 @@ fn summary_of_a_lift_session() -> hrc_owas::Result<()> {
 #[test]
 fn timestamps_must_increase() -> hrc_owas::Result<()> {
     let mut stream = StreamingClassifier::new(StreamConfig::default())?;
-    let kp = BodyPose::standing().keypoints(Layout::Coco17);
+    let kp = SynthPosture::standing().keypoints(Layout::Coco17);
     let skeleton = Skeleton::new(Layout::Coco17, &kp)?;
     stream.push(1.0, &skeleton, None)?;
     assert_eq!(
