@@ -55,12 +55,22 @@ pub enum Error {
         expected: usize,
     },
     /// A replayed step failed.
-    #[error("step k = {k}: {source}")]
+    #[error("step k = {k}")]
     AtStep {
         /// The step's `k`.
         k: i64,
         /// What failed.
         source: Box<Error>,
+    },
+    /// A replay CSV file could not be read.
+    #[error("{path}: cannot read line {row}")]
+    Read {
+        /// The file.
+        path: String,
+        /// 1-based line number (the header is line 1).
+        row: usize,
+        /// The I/O error.
+        source: IoError,
     },
     /// A malformed replay CSV file.
     #[error("{path}: row {row}, column {column:?}: {reason}")]
@@ -74,6 +84,43 @@ pub enum Error {
         /// What was wrong.
         reason: String,
     },
+}
+
+/// An I/O error, the source of [`Error::Read`]: shared, so that [`Error`] stays `Clone`, and
+/// equal to another of the same kind and message.
+#[derive(Debug, Clone)]
+pub struct IoError(std::sync::Arc<std::io::Error>);
+
+impl IoError {
+    /// The I/O error.
+    #[must_use]
+    pub fn get(&self) -> &std::io::Error {
+        &self.0
+    }
+}
+
+impl From<std::io::Error> for IoError {
+    fn from(e: std::io::Error) -> Self {
+        Self(std::sync::Arc::new(e))
+    }
+}
+
+impl PartialEq for IoError {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.kind() == other.0.kind() && self.0.to_string() == other.0.to_string()
+    }
+}
+
+impl std::fmt::Display for IoError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl std::error::Error for IoError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.0.source()
+    }
 }
 
 /// The crate's result type.

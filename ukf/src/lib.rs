@@ -13,7 +13,7 @@ pub mod noise;
 pub mod sigma;
 pub mod sqrt;
 
-pub use error::{Error, Result};
+pub use error::{Error, IoError, Result};
 pub use filter::{BatchOutput, Estimate, Step, Ukf, UkfConfig};
 pub use model::{ManifoldModel, Model};
 pub use sigma::{SigmaPoints, SigmaWeights};

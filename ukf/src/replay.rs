@@ -53,12 +53,20 @@ fn csv_error(path: &str, row: usize, column: &str, reason: impl Into<String>) ->
     }
 }
 
+fn read_error(path: &str, row: usize, e: std::io::Error) -> Error {
+    Error::Read {
+        path: path.to_owned(),
+        row,
+        source: e.into(),
+    }
+}
+
 /// Reads an input file; `path` is only used in errors.
 pub fn read_input(reader: impl BufRead, path: &str) -> Result<Vec<InputRow>> {
     let mut lines = reader.lines();
     let header = match lines.next() {
         Some(Ok(h)) => h,
-        Some(Err(e)) => return Err(csv_error(path, 1, "", e.to_string())),
+        Some(Err(e)) => return Err(read_error(path, 1, e)),
         None => return Err(csv_error(path, 0, "", "the file is empty")),
     };
     // A byte-order mark and quoted names are tolerated (spreadsheet exports).
@@ -95,7 +103,7 @@ pub fn read_input(reader: impl BufRead, path: &str) -> Result<Vec<InputRow>> {
     let mut rows: Vec<InputRow> = Vec::new();
     for (i, line) in lines.enumerate() {
         let row_number = i + 2;
-        let line = line.map_err(|e| csv_error(path, row_number, "", e.to_string()))?;
+        let line = line.map_err(|e| read_error(path, row_number, e))?;
         if line.trim().is_empty() {
             continue;
         }

@@ -140,10 +140,10 @@ fn a_failing_step_names_its_k_and_changes_no_body() {
     let mut rows = replay::read_input(BufReader::new(SCENARIO.as_bytes()), "s.csv").unwrap();
     rows.truncate(6);
     rows[4].omega_radps[1][0] = 1e300; // finite, but its prediction overflows
-    let err = replay::run(TrackerModel::Paper, &rows)
-        .unwrap_err()
-        .to_string();
-    assert!(err.starts_with("step k = 4: "), "{err}");
+    let err = replay::run(TrackerModel::Paper, &rows).unwrap_err();
+    // The step's error is the source, said once in a reported chain.
+    assert_eq!(err.to_string(), "step k = 4");
+    assert!(std::error::Error::source(&err).is_some(), "{err:?}");
     let mut tracker = Tracker::new(TrackerModel::Paper, &rows[0].z).unwrap();
     for row in &rows[1..4] {
         tracker.step(1.0 / 30.0, &row.omega_radps, &row.z).unwrap();

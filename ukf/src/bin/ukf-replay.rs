@@ -60,7 +60,13 @@ fn main() -> ExitCode {
         Err(e) => {
             #[allow(clippy::print_stderr)] // the program's error report
             {
-                eprintln!("ukf-replay: error: {e}");
+                let mut report = e.to_string();
+                let mut source = e.source();
+                while let Some(s) = source {
+                    report = format!("{report}: {s}");
+                    source = s.source();
+                }
+                eprintln!("ukf-replay: error: {report}");
             }
             ExitCode::FAILURE
         }
