@@ -83,3 +83,20 @@ fn softmax_then_mean_over_views() {
         ["lifting", "carrying", "repositioning"]
     );
 }
+
+#[test]
+fn file_errors_name_the_file_and_keep_the_cause_as_source() {
+    use std::error::Error as _;
+    let e = slowonly::read_labels("/nonexistent/labels.txt").unwrap_err();
+    assert_eq!(e.to_string(), "cannot read /nonexistent/labels.txt");
+    let cause = e.source().unwrap().to_string();
+    assert!(!e.to_string().contains(&cause), "{e}: {cause}");
+    let e = hrc_perception::view::load_rgb("/nonexistent/frame.png").unwrap_err();
+    assert_eq!(e.to_string(), "cannot read image /nonexistent/frame.png");
+    assert!(e.source().is_some());
+    let empty = std::env::temp_dir().join(format!("hrc-empty-labels-{}.txt", std::process::id()));
+    std::fs::write(&empty, "\n \n").unwrap();
+    let e = slowonly::read_labels(&empty).unwrap_err();
+    assert!(matches!(e, hrc_perception::Error::NoLabels { .. }), "{e}");
+    std::fs::remove_file(empty).unwrap();
+}
