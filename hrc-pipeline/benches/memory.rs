@@ -28,8 +28,10 @@ use std::time::{Duration, Instant};
 
 use stats_alloc::{INSTRUMENTED_SYSTEM, StatsAlloc};
 
-use hrc_pipeline::config::{Config, RunMode};
-use hrc_pipeline::runtime::{Control, Outcome, run_simulated};
+use hrc_pipeline::config::{Config, RunMode, SourceConfig};
+use hrc_pipeline::control::Control;
+use hrc_pipeline::launch::run_configured;
+use hrc_pipeline::runtime::Outcome;
 
 #[global_allocator]
 static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
@@ -90,13 +92,14 @@ fn main() -> ExitCode {
 fn run() -> Result<(), String> {
     let seconds = seconds()?;
     let out = std::env::temp_dir().join(format!("hrc-pipeline-memory-{}", std::process::id()));
-    let mut config = Config::default();
-    config.source.scenario = "paper".into();
-    config.source.seed = 1;
-    config.source.seconds = Some(seconds);
+    let mut config = Config {
+        source: SourceConfig::sim("paper", 1, Some(seconds)),
+        ..Config::default()
+    };
     config.run.mode = RunMode::Fast;
     config.run.progress = false;
     config.run.out.clone_from(&out);
+    let config = config.validate().map_err(|e| e.to_string())?;
 
     println!(
         "memory: paper scenario, seed 1, {seconds} s simulated ({:.0} frames), fast mode",
@@ -109,7 +112,7 @@ fn run() -> Result<(), String> {
         let control = Arc::clone(&control);
         thread::Builder::new()
             .name("hrc-memory-run".into())
-            .spawn(move || run_simulated(&config, control))
+            .spawn(move || run_configured(&config, control))
             .map_err(|e| format!("cannot start the run thread: {e}"))?
     };
     let mut samples = Vec::with_capacity(4096);

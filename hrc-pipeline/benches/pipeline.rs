@@ -29,18 +29,19 @@ use std::time::Duration;
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::Isometry3;
 
-use hrc_pipeline::config::{Config, RunMode};
-use hrc_pipeline::decision::{DecisionInput, DecisionStage};
+use hrc_pipeline::config::{Config, RobotConfig, RunMode, SourceConfig};
+use hrc_pipeline::control::Control;
 use hrc_pipeline::frame::{Clock, DepthFrame, FrameSource};
-use hrc_pipeline::observation::Observation;
+use hrc_pipeline::launch::run_configured;
+use hrc_pipeline::observation::{Observation, Perception};
 use hrc_pipeline::owas::{Keypoint, Layout};
-use hrc_pipeline::robot::SimRobot;
-use hrc_pipeline::runtime::{Control, run_simulated};
-use hrc_pipeline::scenario::Scenario;
-use hrc_pipeline::sim::Workcell;
+use hrc_pipeline::robot::sim::SimRobot;
+use hrc_pipeline::source::sim::Workcell;
+use hrc_pipeline::source::sim::scenario::Scenario;
+use hrc_pipeline::stages::decision::{DecisionInput, DecisionStage};
 use hrc_pipeline::stages::{
     ActionStage, GraspStage, JointGapFiller, MeasuredParcel, OwasStage, TrackingStage,
-    VolumetricStage, layout_len,
+    VolumetricStage,
 };
 use hrc_pipeline::ukf::tracker::BodyEstimate;
 use hrc_pipeline::volumetric::Intrinsics;
@@ -89,13 +90,15 @@ impl Recording {
 
 fn record(config: &Config, scenario: &Scenario) -> Recording {
     let mut cell = workcell(scenario);
+    let mut perception = cell.perception();
     let clock = Clock::start();
     let min_conf = config.owas.posture.min_joint_confidence;
     let mut filler = JointGapFiller::new(config.skeleton.max_gap_s);
     let mut tracking = TrackingStage::new(&config.tracking).expect("tracking stage");
     let mut volumetric = VolumetricStage::new(&config.volumetric).expect("volumetric stage");
     let mut grasp = GraspStage::new(&config.grasp);
-    let mut owas = OwasStage::new(config.owas, config.fatigue, Layout::Coco17).expect("owas");
+    let mut owas =
+        OwasStage::new(config.owas, config.fatigue, Layout::Coco17, clock).expect("owas");
     let mut action = ActionStage::new(Layout::Coco17).expect("action stage");
     let mut frames = Vec::with_capacity(RECORDED);
     while frames.len() < RECORDED {
@@ -104,9 +107,11 @@ fn record(config: &Config, scenario: &Scenario) -> Recording {
             .expect("a workcell frame")
             .expect("the paper scenario is longer than the recording");
         let t = frame.timestamp_s;
-        let mut obs = *frame.simulated.expect("simulated perception output");
+        let mut obs = perception
+            .perceive(&frame)
+            .expect("simulated perception output");
         let raw_skeleton = obs.skeleton.clone();
-        filler.fill(t, &mut obs.skeleton, layout_len(obs.layout), min_conf);
+        filler.fill(t, &mut obs.skeleton, obs.layout.joint_count(), min_conf);
         let bodies = tracking.step(t, &obs).expect("tracking step");
         let vol = volumetric
             .step(
@@ -165,19 +170,20 @@ fn report_dir() -> PathBuf {
 
 fn whole_pipeline(c: &mut Criterion) {
     let dir = report_dir();
-    let mut config = Config::default();
-    config.source.scenario = "paper".into();
-    config.source.seed = 1;
-    config.source.seconds = Some(PIPELINE_SECONDS);
+    let mut config = Config {
+        source: SourceConfig::sim("paper", 1, Some(PIPELINE_SECONDS)),
+        ..Config::default()
+    };
     config.run.mode = RunMode::Fast;
     config.run.progress = false;
     config.run.out.clone_from(&dir);
+    let config = config.validate().expect("a valid configuration");
     let mut g = c.benchmark_group("pipeline");
     g.sample_size(10);
     g.throughput(Throughput::Elements(PIPELINE_FRAMES));
     g.bench_function("fast_paper_30s", |b| {
         b.iter(|| {
-            let outcome = run_simulated(black_box(&config), Arc::new(Control::default()))
+            let outcome = run_configured(black_box(&config), Arc::new(Control::default()))
                 .expect("the pipeline runs");
             assert_eq!(
                 outcome.summary.error, None,
@@ -230,7 +236,7 @@ fn stages(c: &mut Criterion) {
                 (t, r.raw_skeleton.clone())
             },
             |(t, skeleton)| {
-                filler.fill(*t, skeleton, layout_len(Layout::Coco17), min_conf);
+                filler.fill(*t, skeleton, Layout::Coco17.joint_count(), min_conf);
             },
             BatchSize::SmallInput,
         );
@@ -274,7 +280,8 @@ fn stages(c: &mut Criterion) {
         });
     });
 
-    let mut owas = OwasStage::new(config.owas, config.fatigue, Layout::Coco17).expect("owas stage");
+    let mut owas = OwasStage::new(config.owas, config.fatigue, Layout::Coco17, Clock::start())
+        .expect("owas stage");
     let mut k = 0;
     g.bench_function("owas", |b| {
         b.iter(|| {
@@ -295,7 +302,8 @@ fn stages(c: &mut Criterion) {
         });
     });
 
-    let limits = config.robot.limits;
+    let RobotConfig::Sim(robot) = &config.robot;
+    let limits = robot.limits;
     let robot = SimRobot::new(scenario.robot.home_m, limits).expect("the simulated robot");
     let mut decision = DecisionStage::new(
         &config.decision,

@@ -1,12 +1,17 @@
 //! The pipeline's configuration (`hrc run --config hrc.toml`); every field has a default, and
 //! `docs/configuration.md` documents them all.
+//!
+//! Every choice of implementation is a serde enum (`kind = "sim"`), so an unknown kind fails
+//! when the file is parsed, naming the allowed values. [`Config::validate`] checks the
+//! values once and returns a [`ValidConfig`], which is what the launch layer and the runtime
+//! take: the rest of the code never sees an unchecked configuration.
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::robot::SimRobotLimits;
+use crate::robot::sim::SimRobotLimits;
 
 /// The whole configuration.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -16,8 +21,6 @@ pub struct Config {
     pub source: SourceConfig,
     /// How the run is paced and where the report goes.
     pub run: RunConfig,
-    /// Optional ONNX models.
-    pub models: ModelsConfig,
     /// The skeleton from perception.
     pub skeleton: SkeletonConfig,
     /// The parcel and hands tracker.
@@ -37,15 +40,139 @@ pub struct Config {
     pub robot: RobotConfig,
 }
 
-/// Frame source.
+/// Where frames come from (`kind`, default `sim`).
+///
+/// Read through a flat table of every key of every kind, so that a bad value is reported at
+/// its own key by the TOML parser (an internally tagged enum would report the whole table),
+/// then checked for keys that belong to another kind.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", try_from = "SourceTable")]
+pub enum SourceConfig {
+    /// The simulated workcell, perceived by the simulated perception.
+    Sim(SimSourceConfig),
+    /// A recorded colour + depth session directory (see `docs/recording.md`), perceived by
+    /// ONNX models (feature `onnx`).
+    Recording(RecordingSourceConfig),
+}
+
+impl Default for SourceConfig {
+    fn default() -> Self {
+        Self::Sim(SimSourceConfig::default())
+    }
+}
+
+impl SourceConfig {
+    /// The simulated workcell of `scenario` with `seed`, for `seconds` of scenario time (one
+    /// pass of the scenario when `None`), skeletons in COCO-17.
+    pub fn sim(scenario: &str, seed: u64, seconds: Option<f64>) -> Self {
+        Self::Sim(SimSourceConfig {
+            scenario: scenario.to_owned(),
+            seed,
+            seconds,
+            ..SimSourceConfig::default()
+        })
+    }
+
+    /// The kind's name, as written in the file.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Sim(_) => "sim",
+            Self::Recording(_) => "recording",
+        }
+    }
+
+    /// Seconds to run, when limited.
+    pub fn seconds(&self) -> Option<f64> {
+        match self {
+            Self::Sim(s) => s.seconds,
+            Self::Recording(r) => r.seconds,
+        }
+    }
+}
+
+/// The kinds of [`SourceConfig`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum SourceKind {
+    #[default]
+    Sim,
+    Recording,
+}
+
+/// Every key `[source]` may hold, of any kind.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SourceTable {
+    #[serde(default)]
+    kind: SourceKind,
+    scenario: Option<String>,
+    seed: Option<u64>,
+    seconds: Option<f64>,
+    layout: Option<hrc_owas::Layout>,
+    path: Option<PathBuf>,
+    models: Option<ModelsConfig>,
+}
+
+/// A key given for a kind that has no such key.
+fn foreign(key: &str, kind: &str, owner: &str) -> String {
+    format!("source.{key}: a '{kind}' source has no {key} (it belongs to kind = \"{owner}\")")
+}
+
+impl TryFrom<SourceTable> for SourceConfig {
+    type Error = String;
+
+    fn try_from(t: SourceTable) -> std::result::Result<Self, String> {
+        match t.kind {
+            SourceKind::Sim => {
+                if t.path.is_some() {
+                    return Err(foreign("path", "sim", "recording"));
+                }
+                if t.models.is_some() {
+                    return Err(foreign("models", "sim", "recording"));
+                }
+                let d = SimSourceConfig::default();
+                Ok(Self::Sim(SimSourceConfig {
+                    scenario: t.scenario.unwrap_or(d.scenario),
+                    seed: t.seed.unwrap_or(d.seed),
+                    seconds: t.seconds,
+                    layout: t.layout.unwrap_or(d.layout),
+                }))
+            }
+            SourceKind::Recording => {
+                if t.scenario.is_some() {
+                    return Err(foreign("scenario", "recording", "sim"));
+                }
+                if t.seed.is_some() {
+                    return Err(foreign("seed", "recording", "sim"));
+                }
+                if t.layout.is_some() {
+                    return Err(
+                        "source.layout: a recording's skeleton comes from the YOLO11-pose model, \
+                         whose layout is coco17; the key belongs to kind = \"sim\""
+                            .into(),
+                    );
+                }
+                let path = t
+                    .path
+                    .ok_or("source.path: a recording source needs its directory")?;
+                let models = t.models.ok_or(
+                    "source.models: a recording source needs its models ([source.models] with \
+                     at least `pose`)",
+                )?;
+                Ok(Self::Recording(RecordingSourceConfig {
+                    path,
+                    seconds: t.seconds,
+                    models,
+                }))
+            }
+        }
+    }
+}
+
+/// The simulated workcell (`kind = "sim"`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct SourceConfig {
-    /// `sim` (the simulated workcell) or `recording` (a recorded colour + depth session
-    /// directory, see `docs/recording.md`; needs the `onnx` feature and `models`).
-    pub kind: String,
-    /// The recording's directory (`kind = "recording"`).
-    pub path: Option<PathBuf>,
+pub struct SimSourceConfig {
     /// Built-in scenario name or TOML path.
     pub scenario: String,
     /// Seed of the simulation.
@@ -53,20 +180,32 @@ pub struct SourceConfig {
     /// Scenario seconds to run (default: one pass of the scenario).
     pub seconds: Option<f64>,
     /// Joint layout of the skeleton: `coco17`, `mediapipe33` or `body25`.
-    pub layout: String,
+    pub layout: hrc_owas::Layout,
 }
 
-impl Default for SourceConfig {
+impl Default for SimSourceConfig {
     fn default() -> Self {
         Self {
-            kind: "sim".into(),
-            path: None,
             scenario: "paper".into(),
             seed: 1,
             seconds: None,
-            layout: "coco17".into(),
+            layout: hrc_owas::Layout::Coco17,
         }
     }
+}
+
+/// A recorded session (`kind = "recording"`) and the models that perceive it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordingSourceConfig {
+    /// The recording's directory.
+    pub path: PathBuf,
+    /// Seconds of the recording to run (default: all of it).
+    #[serde(default)]
+    pub seconds: Option<f64>,
+    /// The ONNX models (`[source.models]`); the skeleton comes from the YOLO11-pose model,
+    /// so its layout is COCO-17.
+    pub models: ModelsConfig,
 }
 
 /// Pacing, queues and the report.
@@ -109,38 +248,61 @@ pub enum RunMode {
     Fast,
 }
 
-/// The ONNX models that perceive real frames (a `recording` source; `onnx` feature).
+/// The ONNX models that perceive a recording (`[source.models]`; feature `onnx`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(deny_unknown_fields)]
 pub struct ModelsConfig {
+    /// A YOLO11-pose model (COCO-17 keypoints) for the operator's skeleton.
+    pub pose: PathBuf,
     /// A YOLO11-seg model whose classes include `parcel_class` and `hand_class`.
+    #[serde(default)]
     pub segmentation: Option<PathBuf>,
     /// The segmentation class name of parcels.
+    #[serde(default = "default_parcel_class")]
     pub parcel_class: String,
     /// The segmentation class name of hands.
+    #[serde(default = "default_hand_class")]
     pub hand_class: String,
-    /// A YOLO11-pose model (COCO-17 keypoints) for the operator's skeleton.
-    pub pose: Option<PathBuf>,
     /// A SlowOnly model (8-frame clips every 4th frame) for the action; without it the
     /// skeleton-based recogniser runs. Its labels must include the paper's three
     /// (`lifting`, `carrying`, `repositioning`).
+    #[serde(default)]
     pub slowonly: Option<PathBuf>,
     /// Smallest detection score kept.
+    #[serde(default = "default_min_score")]
     pub min_score: f64,
     /// ONNX Runtime intra-op threads per model (0: its default).
+    #[serde(default = "default_threads")]
     pub threads: usize,
 }
 
-impl Default for ModelsConfig {
-    fn default() -> Self {
+fn default_parcel_class() -> String {
+    "parcel".into()
+}
+
+fn default_hand_class() -> String {
+    "hand".into()
+}
+
+fn default_min_score() -> f64 {
+    0.25
+}
+
+fn default_threads() -> usize {
+    1
+}
+
+impl ModelsConfig {
+    /// The pose model alone, every other setting at its default.
+    pub fn with_pose(pose: PathBuf) -> Self {
         Self {
+            pose,
             segmentation: None,
-            parcel_class: "parcel".into(),
-            hand_class: "hand".into(),
-            pose: None,
+            parcel_class: default_parcel_class(),
+            hand_class: default_hand_class(),
             slowonly: None,
-            min_score: 0.25,
-            threads: 1,
+            min_score: default_min_score(),
+            threads: default_threads(),
         }
     }
 }
@@ -165,7 +327,7 @@ impl Default for SkeletonConfig {
 #[serde(default, deny_unknown_fields)]
 pub struct TrackingConfig {
     /// `quaternion` (the corrected model, default), `paper` or `paper-normalised`.
-    pub model: String,
+    pub model: TrackingModel,
     /// A measurement this far from its track restarts the body (a new parcel), metres.
     pub reset_jump_m: f64,
     /// A body unmeasured this long is reported lost, seconds.
@@ -175,11 +337,24 @@ pub struct TrackingConfig {
 impl Default for TrackingConfig {
     fn default() -> Self {
         Self {
-            model: "quaternion".into(),
+            model: TrackingModel::Quaternion,
             reset_jump_m: 0.5,
             lost_after_s: 0.5,
         }
     }
+}
+
+/// The tracker's model (see `hrc_ukf::tracker::TrackerModel`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum TrackingModel {
+    /// Angular velocity in the state, quaternions on the manifold, one filter per body.
+    #[default]
+    Quaternion,
+    /// The paper's 30-state filter, angular rate as an input.
+    Paper,
+    /// The paper's filter with the quaternions renormalised after each step.
+    PaperNormalised,
 }
 
 /// How the OWAS stage's results become `fatigue_level` (0-1; the tree's threshold is
@@ -308,9 +483,9 @@ pub enum VolumetricMode {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DecisionConfig {
-    /// `reactive` (recommended), `paper`, or a path to a BT.CPP v4 XML file using the
-    /// node types of `hrc_bt::paper`.
-    pub tree: String,
+    /// `"reactive"` (recommended), `"paper"`, or `{ xml = "PATH" }`: a BT.CPP v4 XML file
+    /// using the node types of `hrc_bt::paper`.
+    pub tree: TreeChoice,
     /// Ticks per second between assessments.
     pub tick_hz: f64,
     /// No assessment for this long stops the robot, seconds.
@@ -327,7 +502,7 @@ pub struct DecisionConfig {
 impl Default for DecisionConfig {
     fn default() -> Self {
         Self {
-            tree: "reactive".into(),
+            tree: TreeChoice::Reactive,
             tick_hz: 50.0,
             stale_after_s: 0.5,
             weight_limit_kg: None,
@@ -337,12 +512,107 @@ impl Default for DecisionConfig {
     }
 }
 
-/// The robot.
+/// Which role-allocation tree the decision stage runs.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase", deny_unknown_fields)]
+pub enum TreeChoice {
+    /// `hrc_bt::paper::ROLE_ALLOCATION_REACTIVE_XML`: re-checks fatigue, weight and safety
+    /// while an action runs.
+    #[default]
+    Reactive,
+    /// `hrc_bt::paper::ROLE_ALLOCATION_XML`: the paper's tree.
+    Paper,
+    /// A BT.CPP v4 XML file.
+    Xml(PathBuf),
+}
+
+impl TreeChoice {
+    /// The name in reports: `reactive`, `paper` or the file's path.
+    pub fn name(&self) -> String {
+        match self {
+            Self::Reactive => "reactive".into(),
+            Self::Paper => "paper".into(),
+            Self::Xml(p) => p.display().to_string(),
+        }
+    }
+}
+
+/// The robot driver (`kind`, default `sim`); read through a flat table like
+/// [`SourceConfig`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", try_from = "RobotTable")]
+pub enum RobotConfig {
+    /// The simulated UR16e on its base (the only driver of this release).
+    Sim(SimRobotConfig),
+}
+
+impl Default for RobotConfig {
+    fn default() -> Self {
+        Self::Sim(SimRobotConfig::default())
+    }
+}
+
+impl RobotConfig {
+    /// Home position of the tool, metres, if configured (else the source's).
+    pub fn home_m(&self) -> Option<[f64; 3]> {
+        match self {
+            Self::Sim(s) => s.home_m,
+        }
+    }
+
+    /// Container position, metres, if configured (else the source's).
+    pub fn container_m(&self) -> Option<[f64; 3]> {
+        match self {
+            Self::Sim(s) => s.container_m,
+        }
+    }
+
+    /// The payload the robot may lift, kg.
+    pub fn payload_kg(&self) -> f64 {
+        match self {
+            Self::Sim(s) => s.limits.payload_kg,
+        }
+    }
+}
+
+/// The kinds of [`RobotConfig`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum RobotKind {
+    #[default]
+    Sim,
+}
+
+/// Every key `[robot]` may hold, of any kind.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RobotTable {
+    #[serde(default)]
+    kind: RobotKind,
+    home_m: Option<[f64; 3]>,
+    container_m: Option<[f64; 3]>,
+    #[serde(default)]
+    limits: SimRobotLimits,
+}
+
+impl TryFrom<RobotTable> for RobotConfig {
+    type Error = String;
+
+    fn try_from(t: RobotTable) -> std::result::Result<Self, String> {
+        match t.kind {
+            RobotKind::Sim => Ok(Self::Sim(SimRobotConfig {
+                home_m: t.home_m,
+                container_m: t.container_m,
+                limits: t.limits,
+            })),
+        }
+    }
+}
+
+/// The simulated robot (`kind = "sim"`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct RobotConfig {
-    /// `sim` (the only driver of this release).
-    pub kind: String,
+pub struct SimRobotConfig {
     /// Home position of the tool, metres (default: the scenario's).
     pub home_m: Option<[f64; 3]>,
     /// Container position, metres (default: the scenario's).
@@ -351,36 +621,49 @@ pub struct RobotConfig {
     pub limits: SimRobotLimits,
 }
 
-impl Default for RobotConfig {
-    fn default() -> Self {
-        Self {
-            kind: "sim".into(),
-            home_m: None,
-            container_m: None,
-            limits: SimRobotLimits::default(),
-        }
+/// A configuration whose values have been checked ([`Config::validate`]); read it through
+/// `Deref`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidConfig(Config);
+
+impl std::ops::Deref for ValidConfig {
+    type Target = Config;
+
+    fn deref(&self) -> &Config {
+        &self.0
+    }
+}
+
+impl ValidConfig {
+    /// The configuration, to change and validate again.
+    pub fn into_inner(self) -> Config {
+        self.0
     }
 }
 
 impl Config {
     /// Reads and checks a TOML file.
-    pub fn load(path: &Path) -> Result<Self> {
+    pub fn load(path: &Path) -> Result<ValidConfig> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Self::from_toml(&path.display().to_string(), &text)
     }
 
     /// Parses and checks TOML text; `name` says where it came from.
-    pub fn from_toml(name: &str, text: &str) -> Result<Self> {
+    pub fn from_toml(name: &str, text: &str) -> Result<ValidConfig> {
         let c: Self = toml::from_str(text).map_err(|e| Error::Config {
             name: name.to_owned(),
             message: e.to_string(),
         })?;
-        c.validate()?;
-        Ok(c)
+        c.validate()
     }
 
-    /// Checks every value.
-    pub fn validate(&self) -> Result<()> {
+    /// Checks every value; the checked configuration is what a run takes.
+    pub fn validate(self) -> Result<ValidConfig> {
+        self.check()?;
+        Ok(ValidConfig(self))
+    }
+
+    fn check(&self) -> Result<()> {
         let bad = |name: &str, message: String| {
             Err(Error::Config {
                 name: name.to_owned(),
@@ -394,87 +677,26 @@ impl Config {
                 bad(name, format!("{v}: must be finite and > 0"))
             }
         };
-        match self.source.kind.as_str() {
-            "sim" => {
-                if self.models.segmentation.is_some()
-                    || self.models.pose.is_some()
-                    || self.models.slowonly.is_some()
-                {
-                    return bad(
-                        "models",
-                        "the simulated workcell renders no colour, so it runs the simulated \
-                         perception; models need a source with colour frames (source.kind = \
-                         \"recording\")"
-                            .into(),
-                    );
-                }
+        if let SourceConfig::Recording(r) = &self.source {
+            if !cfg!(feature = "onnx") {
+                return bad(
+                    "source.kind",
+                    "'recording' runs ONNX models: build with --features onnx".into(),
+                );
             }
-            "recording" => {
-                if self.source.path.is_none() {
-                    return bad(
-                        "source.path",
-                        "a recording source needs its directory".into(),
-                    );
-                }
-                if self.models.pose.is_none() {
-                    return bad(
-                        "models.pose",
-                        "a recording source needs a pose model".into(),
-                    );
-                }
-                if self.source.layout != "coco17" {
-                    return bad(
-                        "source.layout",
-                        format!(
-                            "'{}': a recording's skeleton comes from the YOLO11-pose model, whose \
-                             layout is coco17",
-                            self.source.layout
-                        ),
-                    );
-                }
-                if !cfg!(feature = "onnx") {
-                    return bad(
-                        "source.kind",
-                        "'recording' runs ONNX models: build with --features onnx".into(),
-                    );
-                }
-            }
-            other => {
-                return bad("source.kind", format!("'{other}': sim or recording"));
+            let m = &r.models;
+            if !(m.min_score.is_finite() && (0.0..=1.0).contains(&m.min_score)) {
+                return bad(
+                    "source.models.min_score",
+                    format!("{}: must be in [0, 1]", m.min_score),
+                );
             }
         }
-        if !(self.models.min_score.is_finite() && (0.0..=1.0).contains(&self.models.min_score)) {
-            return bad(
-                "models.min_score",
-                format!("{}: must be in [0, 1]", self.models.min_score),
-            );
-        }
-        if !matches!(
-            self.source.layout.as_str(),
-            "coco17" | "mediapipe33" | "body25"
-        ) {
-            return bad(
-                "source.layout",
-                format!("'{}': coco17, mediapipe33 or body25", self.source.layout),
-            );
-        }
-        if let Some(s) = self.source.seconds {
+        if let Some(s) = self.source.seconds() {
             positive("source.seconds", s)?;
         }
         if self.run.camera_queue == 0 || self.run.stage_queue == 0 {
             return bad("run", "queue capacities must be >= 1".into());
-        }
-        if !matches!(
-            self.tracking.model.as_str(),
-            "quaternion" | "paper" | "paper-normalised"
-        ) {
-            return bad(
-                "tracking.model",
-                format!(
-                    "'{}': quaternion, paper or paper-normalised",
-                    self.tracking.model
-                ),
-            );
         }
         if !(self.skeleton.max_gap_s.is_finite() && (0.0..=2.0).contains(&self.skeleton.max_gap_s))
         {
@@ -544,25 +766,17 @@ impl Config {
         if !(self.decision.human_memory_s.is_finite() && self.decision.human_memory_s >= 0.0) {
             return bad("decision.human_memory_s", "must be >= 0".into());
         }
-        self.robot.limits.validate()?;
+        let RobotConfig::Sim(robot) = &self.robot;
+        robot.limits.validate()?;
         for (name, p) in [
-            ("robot.home_m", self.robot.home_m),
-            ("robot.container_m", self.robot.container_m),
+            ("robot.home_m", robot.home_m),
+            ("robot.container_m", robot.container_m),
         ] {
             if let Some(p) = p
                 && !p.iter().all(|v| v.is_finite())
             {
                 return bad(name, format!("{p:?}: must be finite"));
             }
-        }
-        if self.robot.kind != "sim" {
-            return bad(
-                "robot.kind",
-                format!(
-                    "'{}': this release has the simulated robot only ('sim')",
-                    self.robot.kind
-                ),
-            );
         }
         Ok(())
     }

@@ -65,13 +65,13 @@ pub enum Error {
     Ukf(#[from] hrc_ukf::Error),
     /// From `hrc-volumetric`.
     #[error("volumetric: {0}")]
-    Volumetric(#[from] hrc_volumetric::VolumetricError),
+    Volumetric(#[from] hrc_volumetric::Error),
     /// From `hrc-bt`.
     #[error("bt: {0}")]
     Bt(#[from] hrc_bt::Error),
     /// From `hrc-perception`.
     #[error("perception: {0}")]
-    Perception(#[from] hrc_perception::PerceptionError),
+    Perception(#[from] hrc_perception::Error),
 }
 
 impl Error {

@@ -6,8 +6,6 @@ use std::time::Instant;
 use nalgebra::Isometry3;
 
 use crate::error::Result;
-use crate::observation::Observation;
-use crate::sim::Truth;
 
 /// The pipeline's monotonic clock: nanoseconds since the run started. Every message carries
 /// the capture time read from it; latency is always `now - capture`.
@@ -79,10 +77,6 @@ pub struct Frame {
     pub colour: Option<Arc<ColourImage>>,
     /// The aligned depth image.
     pub depth: Option<Arc<DepthFrame>>,
-    /// What a simulated perception sees in this frame (simulated sources only).
-    pub simulated: Option<Box<Observation>>,
-    /// Ground truth (simulated sources only).
-    pub truth: Option<Box<Truth>>,
 }
 
 /// A source of frames: a camera, a recording, or the simulated workcell.

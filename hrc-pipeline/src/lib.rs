@@ -6,21 +6,21 @@ pub use hrc_perception as perception;
 pub use hrc_ukf as ukf;
 pub use hrc_volumetric as volumetric;
 
+pub mod config;
+pub mod control;
 pub mod error;
+pub mod feed;
+pub mod frame;
+pub mod launch;
+pub mod metrics;
+pub mod observation;
+pub mod perceiver;
 pub mod queue;
 pub mod report;
-
-pub use error::{Error, Result};
-pub mod config;
-pub mod decision;
-pub mod frame;
-pub mod metrics;
-#[cfg(feature = "onnx")]
-pub mod models;
-pub mod observation;
-pub mod recording;
 pub mod robot;
 pub mod runtime;
-pub mod scenario;
-pub mod sim;
+pub mod source;
 pub mod stages;
+pub mod truth;
+
+pub use error::{Error, Result};

@@ -6,9 +6,21 @@ use serde::Serialize;
 
 use hrc_perception::skeleton_action::SkeletonAction;
 
-use crate::report::{OwasSample, PlotData};
-use crate::sim::{Action, ParcelTruth, Truth};
+use crate::config::RunMode;
+use crate::queue::QueueStats;
 use crate::stages::{MeasuredParcel, OwasOutput};
+use crate::truth::{ParcelTruth, Truth};
+
+/// One frame of the OWAS trend.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OwasSample {
+    /// Sensor time, seconds.
+    pub t_s: f64,
+    /// The frame's category, 1-4.
+    pub category: Option<u8>,
+    /// The median over windows of 4 samples, 1-4.
+    pub smoothed: Option<u8>,
+}
 
 /// A latency histogram with 1 microsecond bins up to 100 ms (exact percentiles to 1 us in
 /// that range) and an overflow count; fixed memory.
@@ -250,7 +262,7 @@ pub struct Metrics {
     vol_errors: Vec<f64>,
     vol_failed: u64,
     confusion: [[u64; 4]; 3],
-    clip: Option<(Action, u32, [u32; 4])>,
+    clip: Option<(SkeletonAction, u32, [u32; 4])>,
     clips: u64,
     clips_ok: u64,
     series_owas: Decimated<OwasSample>,
@@ -263,14 +275,6 @@ pub const CLIP_FRAMES: u32 = 32;
 
 fn action_index(a: Option<SkeletonAction>) -> usize {
     a.map_or(3, SkeletonAction::index)
-}
-
-fn truth_index(a: Action) -> usize {
-    match a {
-        Action::Lifting => 0,
-        Action::Carrying => 1,
-        Action::Repositioning => 2,
-    }
 }
 
 fn shares(c: &[u64; 4]) -> [f64; 4] {
@@ -364,7 +368,7 @@ impl Metrics {
         }
         // Actions.
         if let Some(a) = truth.action {
-            if let Some(row) = self.confusion.get_mut(truth_index(a))
+            if let Some(row) = self.confusion.get_mut(a.index())
                 && let Some(cell) = row.get_mut(action_index(action))
             {
                 *cell += 1;
@@ -385,7 +389,7 @@ impl Metrics {
                     .enumerate()
                     .max_by_key(|(_, v)| **v)
                     .map_or(3, |(i, _)| i);
-                if best == truth_index(ca) {
+                if best == ca.index() {
                     self.clips_ok += 1;
                 }
                 self.clip = None;
@@ -599,16 +603,215 @@ impl Metrics {
         }
     }
 
-    /// The plot series.
-    pub fn plot_data(&self, title: &str) -> PlotData {
-        let o = self.owas();
-        PlotData {
-            title: title.to_owned(),
-            owas: self.series_owas.points().to_vec(),
-            truth_share: (o.frames > 0).then_some(o.truth_share),
-            category_share: o.class_share,
-            pose_latency: self.series_latency.points().to_vec(),
-            response: self.series_response.points().to_vec(),
+    /// The OWAS trend (decimated).
+    pub fn owas_series(&self) -> &[OwasSample] {
+        self.series_owas.points()
+    }
+
+    /// Sensor time (s) and capture -> OWAS latency (ms) per frame (decimated).
+    pub fn pose_latency_series(&self) -> &[(f64, f64)] {
+        self.series_latency.points()
+    }
+
+    /// Sensor time (s) and response time (ms) per risky situation answered (decimated).
+    pub fn response_series(&self) -> &[(f64, f64)] {
+        self.series_response.points()
+    }
+}
+
+/// Counters of the decision stage.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct DecisionStats {
+    /// Ticks.
+    pub ticks: u64,
+    /// Commands sent to the robot.
+    pub commands: u64,
+    /// Stops (halted actions, stale input).
+    pub stops: u64,
+    /// Stale-input stops.
+    pub stale_stops: u64,
+    /// Risky situations (the fatigue level crossing the threshold).
+    pub risky_situations: u64,
+    /// Risky situations the robot answered with a command on the same tick.
+    pub responses: u64,
+    /// Risky situations left to the human: parcel over the weight limit or unmeasured.
+    pub left_weight: u64,
+    /// ... the operator still handling a parcel.
+    pub left_human_busy: u64,
+    /// ... the robot already running a step.
+    pub left_robot_busy: u64,
+    /// ... someone within the safety distance, or another reason.
+    pub left_other: u64,
+}
+
+/// The paper's figures next to ours.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PaperFigures {
+    /// Pose update rate, Hz (paper 14.99).
+    pub update_rate_hz: f64,
+    /// Mean pose monitoring latency, s (paper 0.57).
+    pub pose_latency_mean_s: f64,
+    /// Mean response time, s (paper 0.07).
+    pub response_mean_s: f64,
+    /// Grasp-intention accuracy, % (paper 92.5).
+    pub grasp_accuracy_pct: f64,
+    /// Volumetric weight mean error, % (paper 17.58).
+    pub volumetric_error_pct: f64,
+    /// Action accuracy on clips, % (paper 95.83).
+    pub action_accuracy_pct: f64,
+    /// OWAS class shares 1-4, % (paper 12.8 / 84.6 / 0 / 2.6).
+    pub owas_class_share_pct: [f64; 4],
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Source name (scenario).
+    pub source: String,
+    /// Seed of a simulated source.
+    pub seed: Option<u64>,
+    /// `realtime` or `fast`.
+    pub mode: RunMode,
+    /// The perception's and the robot's names.
+    pub perception: String,
+    /// The robot driver.
+    pub robot: String,
+    /// The tree.
+    pub tree: String,
+    /// Frames the camera delivered.
+    pub frames_captured: u64,
+    /// Frames the camera queue dropped.
+    pub frames_dropped: u64,
+    /// Frames assessed end to end.
+    pub frames_assessed: u64,
+    /// Sensor time covered, seconds.
+    pub sensor_span_s: f64,
+    /// Wall time of the run, seconds.
+    pub wall_s: f64,
+    /// Frames assessed per wall second.
+    pub throughput_fps: f64,
+    /// Assessed frames per sensor second (the paper's pose update rate).
+    pub update_rate_hz: f64,
+    /// Capture -> OWAS result.
+    pub pose_latency: LatencyStats,
+    /// Risky assessment -> robot command.
+    pub response: LatencyStats,
+    /// Capture of the risky frame -> robot command.
+    pub capture_to_command: LatencyStats,
+    /// OWAS against the truth.
+    pub owas: OwasMetrics,
+    /// The OWAS session summary.
+    pub owas_session: hrc_owas::SessionSummary,
+    /// Grasp intention.
+    pub grasp: GraspMetrics,
+    /// Volumetric weight.
+    pub volumetric: VolumetricMetrics,
+    /// Actions.
+    pub action: ActionMetrics,
+    /// Decision counters.
+    pub decision: DecisionStats,
+    /// The paper's figures, ours.
+    pub paper: PaperFigures,
+    /// Queue counters.
+    pub queues: Vec<QueueStats>,
+    /// Tracker restarts (new parcels).
+    pub tracker_resets: u64,
+    /// The error that ended the run, if one did.
+    pub error: Option<String>,
+    /// Whether the run was interrupted (Ctrl-C).
+    pub interrupted: bool,
+}
+
+/// What a run knows besides its metrics, for [`Summary`].
+#[derive(Debug, Clone)]
+pub struct RunFacts {
+    /// Source name.
+    pub source: String,
+    /// Seed of a simulated source.
+    pub seed: Option<u64>,
+    /// Pacing.
+    pub mode: RunMode,
+    /// The perception's name.
+    pub perception: String,
+    /// The robot driver's name.
+    pub robot: String,
+    /// The tree's name.
+    pub tree: String,
+    /// The source's nominal rate, Hz.
+    pub rate_hz: f64,
+    /// Frames the camera delivered.
+    pub frames_captured: u64,
+    /// Wall time of the run, seconds.
+    pub wall_s: f64,
+    /// Queue counters, the camera queue first.
+    pub queues: Vec<QueueStats>,
+    /// Tracker restarts.
+    pub tracker_resets: u64,
+    /// The OWAS stage's session summary.
+    pub owas_session: hrc_owas::SessionSummary,
+    /// The error that ended the run.
+    pub error: Option<String>,
+    /// Whether the run was interrupted.
+    pub interrupted: bool,
+}
+
+impl Summary {
+    /// The summary of a run: its facts, its metrics and the decision counters.
+    pub fn new(facts: RunFacts, metrics: &Metrics, decision: DecisionStats) -> Self {
+        let frames = metrics.frames();
+        let span = metrics.span_s();
+        let owas = metrics.owas();
+        let grasp = metrics.grasp();
+        let volumetric = metrics.volumetric_metrics();
+        let action = metrics.action();
+        let pose = metrics.pose_latency.stats();
+        let response = metrics.response.stats();
+        let wall_s = facts.wall_s;
+        let update_rate_hz = (frames.saturating_sub(1)) as f64 / span;
+        Self {
+            source: facts.source,
+            seed: facts.seed,
+            mode: facts.mode,
+            perception: facts.perception,
+            robot: facts.robot,
+            tree: facts.tree,
+            frames_captured: facts.frames_captured,
+            frames_dropped: facts.queues.first().map_or(0, |q| q.dropped),
+            frames_assessed: frames,
+            sensor_span_s: span,
+            wall_s,
+            throughput_fps: if wall_s > 0.0 {
+                frames as f64 / wall_s
+            } else {
+                0.0
+            },
+            update_rate_hz: if span > 0.0 {
+                update_rate_hz
+            } else {
+                facts.rate_hz
+            },
+            pose_latency: pose,
+            response,
+            capture_to_command: metrics.end_to_end.stats(),
+            paper: PaperFigures {
+                update_rate_hz: if span > 0.0 { update_rate_hz } else { 0.0 },
+                pose_latency_mean_s: pose.mean_ms / 1e3,
+                response_mean_s: response.mean_ms / 1e3,
+                grasp_accuracy_pct: grasp.accuracy * 100.0,
+                volumetric_error_pct: volumetric.mean_error_pct,
+                action_accuracy_pct: action.clip_accuracy * 100.0,
+                owas_class_share_pct: owas.class_share.map(|s| s * 100.0),
+            },
+            owas,
+            owas_session: facts.owas_session,
+            grasp,
+            volumetric,
+            action,
+            decision,
+            queues: facts.queues,
+            tracker_resets: facts.tracker_resets,
+            error: facts.error,
+            interrupted: facts.interrupted,
         }
     }
 }

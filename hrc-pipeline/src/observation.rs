@@ -79,30 +79,3 @@ pub trait Perception: Send {
     /// Perceives one frame.
     fn perceive(&mut self, frame: &Frame) -> Result<Observation>;
 }
-
-/// The simulated perception: returns what the simulated workcell says a detector stack
-/// would see (noisy boxes and masks, keypoints with dropouts, noisy poses), which the
-/// workcell attaches to each frame.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct SimulatedPerception;
-
-impl Perception for SimulatedPerception {
-    fn name(&self) -> String {
-        "simulated".into()
-    }
-
-    fn perceive(&mut self, frame: &Frame) -> Result<Observation> {
-        frame
-            .simulated
-            .as_deref()
-            .cloned()
-            .ok_or_else(|| crate::Error::Stage {
-                stage: "perception",
-                message: format!(
-                    "frame {} carries no simulated perception output: the simulated \
-                     perception needs the simulated workcell as its source",
-                    frame.index
-                ),
-            })
-    }
-}

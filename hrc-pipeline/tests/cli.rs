@@ -95,7 +95,7 @@ fn run_reads_a_configuration_file() {
     std::fs::write(
         &cfg,
         format!(
-            "[source]\nscenario = \"warehouse\"\nseed = 5\nseconds = 15.0\n\n[run]\nmode = \"fast\"\nout = {:?}\n\n[decision]\ntree = \"paper\"\n",
+            "[source]\nkind = \"sim\"\nscenario = \"warehouse\"\nseed = 5\nseconds = 15.0\n\n[run]\nmode = \"fast\"\nout = {:?}\n\n[decision]\ntree = \"paper\"\n",
             out.join("report").display().to_string()
         ),
     )

@@ -9,12 +9,12 @@ use std::path::{Path, PathBuf};
 use serde_json::Value;
 
 use hrc_pipeline::Error;
-use hrc_pipeline::config::{Config, RunMode};
+use hrc_pipeline::config::{Config, RobotConfig, RunMode, SourceConfig, TreeChoice};
+use hrc_pipeline::launch::expected_frames;
 use hrc_pipeline::owas::Layout;
-use hrc_pipeline::robot::{SimRobot, SimRobotLimits};
-use hrc_pipeline::runtime::expected_frames;
-use hrc_pipeline::scenario::{BUILTIN, Scenario};
-use hrc_pipeline::sim::Workcell;
+use hrc_pipeline::robot::sim::{SimRobot, SimRobotLimits};
+use hrc_pipeline::source::sim::Workcell;
+use hrc_pipeline::source::sim::scenario::{BUILTIN, Scenario};
 
 // ---------------------------------------------------------------------------------------------
 // Helpers.
@@ -218,15 +218,17 @@ fn config_error(text: &str) -> (String, String) {
 
 #[test]
 fn example_file_is_the_default_in_fast_mode_with_progress() {
-    let loaded = Config::load(&crate_path("hrc.toml")).unwrap();
+    let loaded = Config::load(&crate_path("hrc.toml")).unwrap().into_inner();
     // The file's only deliberate changes: fast mode and the progress bar, which is what
     // `hrc demo --fast` sets on top of the defaults.
     let mut expected = Config::default();
     expected.run.mode = RunMode::Fast;
     expected.run.progress = true;
     assert_eq!(loaded, expected);
-    assert_eq!(loaded.source.kind, "sim");
-    assert_eq!(loaded.source.scenario, "paper");
+    let SourceConfig::Sim(sim) = &loaded.source else {
+        panic!("{:?}", loaded.source)
+    };
+    assert_eq!(sim.scenario, "paper");
     assert_eq!(loaded.run.out, PathBuf::from("hrc-report"));
 }
 
@@ -242,11 +244,10 @@ fn example_file_lists_every_option() {
     );
     // The commented-out options are real, optional keys of the right type.
     let c: Config = toml::from_str(&live).unwrap();
-    assert!(c.source.seconds.is_some());
-    assert!(c.models.slowonly.is_some());
+    assert!(c.source.seconds().is_some());
     assert!(c.volumetric.dmax_m.is_some());
     assert!(c.decision.weight_limit_kg.is_some());
-    assert!(c.robot.home_m.is_some() && c.robot.container_m.is_some());
+    assert!(c.robot.home_m().is_some() && c.robot.container_m().is_some());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -257,7 +258,7 @@ fn documented_defaults_block_is_the_default() {
     let doc = configuration_md();
     let block = toml_block_after(&doc, "## All options with their defaults");
     let parsed = Config::from_toml("configuration.md", &block).unwrap();
-    assert_eq!(parsed, Config::default());
+    assert_eq!(parsed.into_inner(), Config::default());
     let live = uncomment_options(&block);
     let all: BTreeSet<String> = default_options().into_keys().collect();
     assert_eq!(
@@ -302,6 +303,31 @@ fn documented_tables_list_every_option_with_its_default() {
     }
 }
 
+/// The recording example parses, lists exactly a recording's keys, and states the defaults.
+#[test]
+fn documented_recording_block_lists_a_recordings_keys() {
+    let doc = configuration_md();
+    let block = toml_block_after(&doc, "A recording's source table:");
+    let live = uncomment_options(&block);
+    let c: Config = toml::from_str(&live).unwrap();
+    let mut expected = BTreeMap::new();
+    leaves(
+        &serde_json::json!({ "source": serde_json::to_value(&c.source).unwrap() }),
+        "",
+        &mut expected,
+    );
+    assert_eq!(toml_keys(&live), expected.into_keys().collect());
+    let stated: Config = toml::from_str(&block).unwrap();
+    let SourceConfig::Recording(r) = stated.source else {
+        panic!("{:?}", stated.source)
+    };
+    assert_eq!(
+        r.models,
+        hrc_pipeline::config::ModelsConfig::with_pose(PathBuf::from("models/yolo11n-pose.onnx"))
+    );
+    assert_eq!(r.seconds, None);
+}
+
 #[test]
 fn documented_radians_are_the_stated_degrees() {
     let p = Config::default().owas.posture;
@@ -309,7 +335,8 @@ fn documented_radians_are_the_stated_degrees() {
     assert!((p.trunk_flexion_bent_rad.to_degrees() - 20.0).abs() < 1e-12);
     assert!((p.knee_flexion_bent_rad.to_degrees() - 30.0).abs() < 1e-12);
     assert!((p.sitting_max_thigh_angle_rad.to_degrees() - 25.0).abs() < 1e-12);
-    let l = Config::default().robot.limits;
+    let RobotConfig::Sim(robot) = Config::default().robot;
+    let l = robot.limits;
     assert!((l.shoulder_joint_speed_radps.to_degrees() - 120.0).abs() < 1e-12);
     assert!((l.elbow_joint_speed_radps.to_degrees() - 180.0).abs() < 1e-12);
 }
@@ -319,7 +346,10 @@ fn documented_radians_are_the_stated_degrees() {
 
 #[test]
 fn empty_file_is_the_default() {
-    assert_eq!(Config::from_toml("empty", "").unwrap(), Config::default());
+    assert_eq!(
+        Config::from_toml("empty", "").unwrap().into_inner(),
+        Config::default()
+    );
 }
 
 #[test]
@@ -328,7 +358,10 @@ fn unknown_keys_are_errors_naming_them() {
         ("[fatigue]\nthreshhold = 0.7\n", "threshhold"),
         ("[robots]\nkind = \"sim\"\n", "robots"),
         ("[owas.posture]\ntrunk_bent_rad = 0.3\n", "trunk_bent_rad"),
-        ("[robot.limits]\nspeed_mps = 0.3\n", "speed_mps"),
+        (
+            "[robot]\nkind = \"sim\"\n[robot.limits]\nspeed_mps = 0.3\n",
+            "speed_mps",
+        ),
         ("seed = 3\n", "seed"),
     ] {
         let (name, message) = config_error(text);
@@ -374,17 +407,10 @@ fn out_of_range_values_name_the_option() {
         ),
         ("[grasp]\njump_m = -0.5\n", "grasp.jump_m", "> 0"),
         (
-            "[source]\nkind = \"realsense\"\n",
-            "source.kind",
-            "'realsense'",
+            "[source]\nkind = \"sim\"\nseconds = 0.0\n",
+            "source.seconds",
+            "> 0",
         ),
-        (
-            "[source]\nlayout = \"openpose\"\n",
-            "source.layout",
-            "'openpose'",
-        ),
-        ("[source]\nseconds = 0.0\n", "source.seconds", "> 0"),
-        ("[tracking]\nmodel = \"x\"\n", "tracking.model", "'x'"),
         (
             "[tracking]\nlost_after_s = -1.0\n",
             "tracking.lost_after_s",
@@ -402,60 +428,44 @@ fn out_of_range_values_name_the_option() {
             "volumetric.factor_cm3_per_kg",
             "> 0",
         ),
-        ("[robot]\nkind = \"ur16e\"\n", "robot.kind", "'ur16e'"),
         (
-            "[robot]\nhome_m = [inf, 0.0, 1.0]\n",
+            "[robot]\nkind = \"sim\"\nhome_m = [inf, 0.0, 1.0]\n",
             "robot.home_m",
             "must be finite",
         ),
         (
-            "[robot]\ncontainer_m = [0.0, nan, 0.8]\n",
+            "[robot]\nkind = \"sim\"\ncontainer_m = [0.0, nan, 0.8]\n",
             "robot.container_m",
             "must be finite",
         ),
         // The robot's limits are checked with the rest, named `robot.limits.NAME`.
         (
-            "[robot.limits]\ntool_speed_mps = 0.0\n",
+            "[robot]\nkind = \"sim\"\n[robot.limits]\ntool_speed_mps = 0.0\n",
             "robot.limits.tool_speed_mps",
             "> 0",
         ),
         (
-            "[robot.limits]\npayload_kg = -16.0\n",
+            "[robot]\nkind = \"sim\"\n[robot.limits]\npayload_kg = -16.0\n",
             "robot.limits.payload_kg",
             "> 0",
         ),
         (
-            "[robot.limits]\nmount_height_m = -0.1\n",
+            "[robot]\nkind = \"sim\"\n[robot.limits]\nmount_height_m = -0.1\n",
             "robot.limits.mount_height_m",
             ">= 0",
         ),
         (
-            "[robot.limits]\nbase_offset_m = [nan, 0.0]\n",
+            "[robot]\nkind = \"sim\"\n[robot.limits]\nbase_offset_m = [nan, 0.0]\n",
             "robot.limits.base_offset_m",
             "must be finite",
         ),
-        // The simulation runs the simulated perception: no model paths.
+        // A recording's models are checked with the rest (build with `onnx`; without it the
+        // source kind is refused first).
+        #[cfg(feature = "onnx")]
         (
-            "[models]\nslowonly = \"slowonly.onnx\"\n",
-            "models",
-            "renders no colour",
-        ),
-        (
-            "[models]\npose = \"pose.onnx\"\n",
-            "models",
-            "renders no colour",
-        ),
-        ("[models]\nmin_score = 1.5\n", "models.min_score", "[0, 1]"),
-        // A recording needs its directory and a pose model.
-        (
-            "[source]\nkind = \"recording\"\n",
-            "source.path",
-            "directory",
-        ),
-        (
-            "[source]\nkind = \"recording\"\npath = \"session\"\n",
-            "models.pose",
-            "pose model",
+            "[source]\nkind = \"recording\"\npath = \"session\"\n[source.models]\npose = \"p.onnx\"\nmin_score = 1.5\n",
+            "source.models.min_score",
+            "[0, 1]",
         ),
     ] {
         let (name, message) = config_error(text);
@@ -473,12 +483,105 @@ fn out_of_range_values_name_the_option() {
     }
 }
 
+/// Every choice of implementation is a tagged enum: an unknown kind or value is refused when
+/// the file is parsed, naming the key and the allowed values; a missing required key is
+/// named too.
+#[test]
+fn unknown_kinds_are_parse_errors_naming_the_allowed_values() {
+    for (text, key, allowed) in [
+        (
+            "[source]\nkind = \"realsense\"\n",
+            "kind",
+            &["realsense", "`sim`", "`recording`"][..],
+        ),
+        (
+            "[source]\nkind = \"sim\"\nlayout = \"openpose\"\n",
+            "layout",
+            &["openpose", "`coco17`", "`body25`", "`mediapipe33`"],
+        ),
+        (
+            "[tracking]\nmodel = \"x\"\n",
+            "model",
+            &["`quaternion`", "`paper`", "`paper-normalised`"],
+        ),
+        (
+            "[decision]\ntree = \"reactiv\"\n",
+            "tree",
+            &["reactiv", "`reactive`", "`paper`", "`xml`"],
+        ),
+        ("[robot]\nkind = \"ur16e\"\n", "kind", &["ur16e", "`sim`"]),
+        (
+            "[source]\nkind = \"recording\"\n",
+            "source.path",
+            &["needs its directory"],
+        ),
+        (
+            "[source]\nkind = \"recording\"\npath = \"session\"\n",
+            "source.models",
+            &["needs its models"],
+        ),
+        (
+            "[source]\nkind = \"recording\"\npath = \"s\"\n[source.models]\nslowonly = \"a.onnx\"\n",
+            "[source.models]",
+            &["missing field `pose`"],
+        ),
+        (
+            "[source]\npath = \"session\"\n",
+            "source.path",
+            &["a 'sim' source has no path"],
+        ),
+        (
+            "[source]\nkind = \"recording\"\nseed = 3\npath = \"s\"\n",
+            "source.seed",
+            &["a 'recording' source has no seed"],
+        ),
+        (
+            "[source]\nscene = \"paper\"\n",
+            "scene",
+            &["unknown field `scene`", "`scenario`"],
+        ),
+        (
+            "[models]\npose = \"p.onnx\"\n",
+            "models",
+            &["unknown field `models`"],
+        ),
+    ] {
+        let (name, message) = config_error(text);
+        assert_eq!(name, "test.toml", "{text:?}: {message}");
+        // toml shows the line of the offending key.
+        assert!(
+            message.contains(key),
+            "{text:?}: '{message}' does not show {key}"
+        );
+        for a in allowed {
+            assert!(message.contains(a), "{text:?}: '{message}' lacks {a}");
+        }
+    }
+}
+
+#[test]
+fn tree_is_reactive_paper_or_an_xml_file() {
+    let tree = |text: &str| Config::from_toml("t", text).unwrap().decision.tree.clone();
+    assert_eq!(tree("[decision]\ntree = \"paper\"\n"), TreeChoice::Paper);
+    assert_eq!(
+        tree("[decision]\ntree = { xml = \"trees/mine.xml\" }\n"),
+        TreeChoice::Xml(PathBuf::from("trees/mine.xml"))
+    );
+    assert_eq!(TreeChoice::Xml(PathBuf::from("t.xml")).name(), "t.xml");
+}
+
 #[test]
 fn recording_source_needs_the_onnx_feature() {
-    let text = "[source]\nkind = \"recording\"\npath = \"session\"\n[models]\npose = \"p.onnx\"\n";
+    let text =
+        "[source]\nkind = \"recording\"\npath = \"session\"\n[source.models]\npose = \"p.onnx\"\n";
     if cfg!(feature = "onnx") {
         let c = Config::from_toml("t", text).unwrap();
-        assert_eq!(c.source.path, Some(PathBuf::from("session")));
+        let SourceConfig::Recording(r) = &c.source else {
+            panic!("{:?}", c.source)
+        };
+        assert_eq!(r.path, PathBuf::from("session"));
+        assert_eq!(r.models.pose, PathBuf::from("p.onnx"));
+        assert_eq!(r.models.min_score, 0.25);
     } else {
         let (name, message) = config_error(text);
         assert_eq!(name, "source.kind");
@@ -532,7 +635,8 @@ fn owas_values_are_checked_by_hrc_owas() {
 #[test]
 fn robot_limits_are_checked_by_validate_and_by_the_robot() {
     // Config::validate checks them (SimRobotLimits::validate), naming `robot.limits.NAME` ...
-    let (name, message) = config_error("[robot.limits]\ntool_speed_mps = 0.0\n");
+    let (name, message) =
+        config_error("[robot]\nkind = \"sim\"\n[robot.limits]\ntool_speed_mps = 0.0\n");
     assert_eq!(name, "robot.limits.tool_speed_mps");
     assert_eq!(message, "0: must be finite and > 0");
     // ... and the simulated robot checks them again when it is built.
@@ -559,7 +663,7 @@ fn robot_limits_are_checked_by_validate_and_by_the_robot() {
     }
     // The payload is the configuration's only: 16 kg, also the tree's default weight limit.
     let c = Config::default();
-    assert_eq!(c.robot.limits.payload_kg, 16.0);
+    assert_eq!(c.robot.payload_kg(), 16.0);
     assert_eq!(c.decision.weight_limit_kg, None);
 }
 
@@ -618,9 +722,15 @@ fn every_builtin_scenario_loads_and_builds() {
         // The frames one pass delivers (blacked-out frames excluded), which is also the
         // progress bar's total.
         assert_eq!(cell.frame_count(), frames, "{name}");
-        let mut config = Config::default();
-        config.source.scenario = (*name).to_owned();
-        assert_eq!(expected_frames(&config).unwrap(), Some(frames), "{name}");
+        let config = Config {
+            source: SourceConfig::sim(name, 1, None),
+            ..Config::default()
+        };
+        assert_eq!(
+            expected_frames(&config.validate().unwrap()).unwrap(),
+            Some(frames),
+            "{name}"
+        );
         assert!(
             doc.contains(&format!("### `{name}`")),
             "{name} is not documented"

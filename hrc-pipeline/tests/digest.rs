@@ -10,8 +10,9 @@
 
 use std::sync::Arc;
 
-use hrc_pipeline::config::{Config, RunMode};
-use hrc_pipeline::runtime::{Control, run_simulated};
+use hrc_pipeline::config::{Config, RunMode, SourceConfig};
+use hrc_pipeline::control::Control;
+use hrc_pipeline::launch::run_configured;
 use serde_json::Value;
 
 /// FNV-1a 64 of the canonical `summary.json` and `events.jsonl` (commit bc42716).
@@ -72,14 +73,19 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 fn the_paper_run_is_unchanged() {
     let out = std::env::temp_dir().join(format!("hrc-pipeline-digest-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let mut config = Config::default();
-    config.source.scenario = "paper".into();
-    config.source.seed = 1;
-    config.source.seconds = Some(60.0);
+    let mut config = Config {
+        source: SourceConfig::sim("paper", 1, Some(60.0)),
+        ..Config::default()
+    };
     config.run.mode = RunMode::Fast;
     config.run.out = out.clone();
-    let outcome = run_simulated(&config, Arc::new(Control::default())).unwrap();
-    assert!(outcome.summary.error.is_none(), "{:?}", outcome.summary.error);
+    let outcome =
+        run_configured(&config.validate().unwrap(), Arc::new(Control::default())).unwrap();
+    assert!(
+        outcome.summary.error.is_none(),
+        "{:?}",
+        outcome.summary.error
+    );
 
     let dump = std::env::var_os("HRC_DIGEST_DUMP").map(std::path::PathBuf::from);
     let mut got = Vec::new();

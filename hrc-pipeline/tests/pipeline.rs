@@ -7,13 +7,17 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use hrc_pipeline::config::{Config, RunMode};
+use hrc_pipeline::config::{Config, RunMode, SourceConfig};
+use hrc_pipeline::control::Control;
 use hrc_pipeline::frame::{Clock, Frame, FrameSource};
-use hrc_pipeline::observation::{Observation, Perception, SimulatedPerception};
-use hrc_pipeline::robot::SimRobot;
-use hrc_pipeline::runtime::{Control, Outcome, RunSetup, run, run_simulated};
-use hrc_pipeline::scenario::Scenario;
-use hrc_pipeline::sim::Workcell;
+use hrc_pipeline::launch::run_configured;
+use hrc_pipeline::observation::{Observation, Perception};
+use hrc_pipeline::perceiver::SimulatedPerception;
+use hrc_pipeline::robot::sim::SimRobot;
+use hrc_pipeline::runtime::{Outcome, RunSetup, run};
+use hrc_pipeline::source::sim::Workcell;
+use hrc_pipeline::source::sim::scenario::Scenario;
+use hrc_pipeline::truth::TruthFeed;
 
 static DIRS: AtomicUsize = AtomicUsize::new(0);
 
@@ -28,18 +32,20 @@ fn out_dir(tag: &str) -> PathBuf {
 }
 
 fn config(scenario: &str, seed: u64, seconds: Option<f64>, mode: RunMode, tag: &str) -> Config {
-    let mut c = Config::default();
-    c.source.scenario = scenario.into();
-    c.source.seed = seed;
-    c.source.seconds = seconds;
+    let mut c = Config {
+        source: SourceConfig::sim(scenario, seed, seconds),
+        ..Config::default()
+    };
     c.run.mode = mode;
     c.run.out = out_dir(tag);
     c
 }
 
 fn fast(scenario: &str, seed: u64, seconds: Option<f64>, tag: &str) -> Outcome {
-    run_simulated(
-        &config(scenario, seed, seconds, RunMode::Fast, tag),
+    run_configured(
+        &config(scenario, seed, seconds, RunMode::Fast, tag)
+            .validate()
+            .unwrap(),
         Arc::new(Control::default()),
     )
     .unwrap()
@@ -214,19 +220,25 @@ impl Perception for Failing {
     }
 }
 
-fn setup_for(cell: &Workcell, c: Config) -> (RunSetup, SimRobot) {
-    let sc = cell.scenario();
+/// What `run` needs besides the source, for a simulated workcell: the setup, the robot,
+/// the workcell's perception and its ground truth.
+fn setup_for(
+    cell: &mut Workcell,
+    c: Config,
+) -> (RunSetup, SimRobot, SimulatedPerception, TruthFeed) {
+    let sc = cell.scenario().clone();
     (
         RunSetup {
-            config: c,
-            seed: cell.seed(),
-            parcels: cell.parcels(),
-            timeline_s: cell.timeline_s(),
+            config: c.validate().unwrap(),
+            seed: Some(cell.seed()),
+            layout: hrc_pipeline::owas::Layout::Coco17,
             home_m: sc.robot.home_m,
             container_m: sc.robot.container_m,
             weight_limit_kg: 16.0,
         },
         SimRobot::new(sc.robot.home_m, Default::default()).unwrap(),
+        cell.perception(),
+        cell.ground_truth(),
     )
 }
 
@@ -234,19 +246,21 @@ fn setup_for(cell: &Workcell, c: Config) -> (RunSetup, SimRobot) {
 /// written with what was assessed before.
 #[test]
 fn a_failing_stage_shuts_down_with_the_report() {
-    let cell = Workcell::new(
+    let mut cell = Workcell::new(
         Scenario::builtin("paper").unwrap(),
         1,
         hrc_pipeline::owas::Layout::Coco17,
     )
     .unwrap();
-    let (setup, robot) = setup_for(&cell, config("paper", 1, None, RunMode::Fast, "failing"));
+    let (setup, robot, inner, truth) = setup_for(
+        &mut cell,
+        config("paper", 1, None, RunMode::Fast, "failing"),
+    );
     let o = run(
         cell,
-        Failing {
-            inner: SimulatedPerception,
-        },
+        Failing { inner },
         robot,
+        Some(truth),
         setup,
         Arc::new(Control::default()),
     )
@@ -292,20 +306,21 @@ impl FrameSource for StopAfter {
 /// Ctrl-C (the stop flag) ends the run; the frames so far are assessed and reported.
 #[test]
 fn the_stop_flag_writes_the_report() {
-    let cell = Workcell::new(
+    let mut cell = Workcell::new(
         Scenario::builtin("paper").unwrap(),
         1,
         hrc_pipeline::owas::Layout::Coco17,
     )
     .unwrap();
-    let (setup, robot) = setup_for(&cell, config("paper", 1, None, RunMode::Fast, "stop"));
+    let (setup, robot, perception, truth) =
+        setup_for(&mut cell, config("paper", 1, None, RunMode::Fast, "stop"));
     let control = Arc::new(Control::default());
     let source = StopAfter {
         inner: cell,
         control: Arc::clone(&control),
         frames: 0,
     };
-    let o = run(source, SimulatedPerception, robot, setup, control).unwrap();
+    let o = run(source, perception, robot, Some(truth), setup, control).unwrap();
     assert!(o.summary.interrupted);
     assert!(o.summary.error.is_none());
     assert_eq!(o.summary.frames_captured, 91);
@@ -316,7 +331,7 @@ fn the_stop_flag_writes_the_report() {
 
 /// A perception slower than the camera, in real time: the camera is never blocked, the
 /// oldest frames are dropped and counted, and every frame taken is assessed.
-struct Slow;
+struct Slow(SimulatedPerception);
 
 impl Perception for Slow {
     fn name(&self) -> String {
@@ -324,25 +339,33 @@ impl Perception for Slow {
     }
     fn perceive(&mut self, frame: &Frame) -> hrc_pipeline::Result<Observation> {
         std::thread::sleep(std::time::Duration::from_millis(100));
-        SimulatedPerception.perceive(frame)
+        self.0.perceive(frame)
     }
 }
 
 #[test]
 fn a_slow_stage_drops_the_oldest_frames_in_real_time() {
-    let cell = Workcell::new(
+    let mut cell = Workcell::new(
         Scenario::builtin("paper").unwrap(),
         1,
         hrc_pipeline::owas::Layout::Coco17,
     )
     .unwrap()
     .with_duration(2.0);
-    let (setup, robot) = setup_for(
-        &cell,
+    let (setup, robot, perception, truth) = setup_for(
+        &mut cell,
         config("paper", 1, Some(2.0), RunMode::Realtime, "slow"),
     );
     let start = std::time::Instant::now();
-    let o = run(cell, Slow, robot, setup, Arc::new(Control::default())).unwrap();
+    let o = run(
+        cell,
+        Slow(perception),
+        robot,
+        Some(truth),
+        setup,
+        Arc::new(Control::default()),
+    )
+    .unwrap();
     let s = &o.summary;
     // All 60 frames were captured on time (the camera did not wait for perception)...
     assert_eq!(s.frames_captured, 60);

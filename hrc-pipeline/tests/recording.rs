@@ -1,6 +1,6 @@
 //! Recorded sessions and the model perception: `write_recording` / `RecordingSource` round
 //! trips and their errors, `ModelPerception` on a recording made from a real photograph with
-//! a synthetic depth, and `run_recording` end to end.
+//! a synthetic depth, and `the recording run` end to end.
 //!
 //! The models are the perception crate's tiny planted test models
 //! (`perception/tests/data/models`, see `perception/reference/tiny_models/README.md`): their
@@ -21,12 +21,13 @@ use hrc_perception::ImageView;
 use hrc_perception::models::Yolo;
 use hrc_perception::onnx::ModelOptions;
 use hrc_perception::yolo::{Detection, NmsConfig, PostprocessConfig};
-use hrc_pipeline::config::{Config, ModelsConfig, RunMode};
+use hrc_pipeline::config::{Config, ModelsConfig, RecordingSourceConfig, RunMode, SourceConfig};
+use hrc_pipeline::control::Control;
 use hrc_pipeline::frame::{Clock, ColourImage, DepthFrame, Frame, FrameSource};
-use hrc_pipeline::models::{ModelPerception, run_recording};
+use hrc_pipeline::launch::run_configured;
 use hrc_pipeline::observation::{Observation, Perception};
-use hrc_pipeline::recording::{MANIFEST, RecordingMeta, RecordingSource, write_recording};
-use hrc_pipeline::runtime::Control;
+use hrc_pipeline::perceiver::ModelPerception;
+use hrc_pipeline::source::recording::{MANIFEST, RecordingMeta, RecordingSource, write_recording};
 use hrc_volumetric::{Distortion, Intrinsics};
 
 static DIRS: AtomicUsize = AtomicUsize::new(0);
@@ -82,7 +83,13 @@ fn camera() -> (Intrinsics, Isometry3<f64>) {
 }
 
 fn photo() -> image::RgbImage {
-    let p = hrc_perception::mediapipe::default_cache_dir().join("images/messi5.png");
+    let p = std::env::var_os(hrc_perception::mediapipe::CACHE_ENV)
+        .filter(|v| !v.is_empty())
+        .map_or_else(
+            || std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../.cache/hrc-perception"),
+            std::path::PathBuf::from,
+        )
+        .join("images/messi5.png");
     assert!(
         p.is_file(),
         "missing {}: run perception/reference/mediapipe/convert.sh first (it writes the test \
@@ -153,11 +160,10 @@ fn make_recording(tag: &str) -> PathBuf {
 fn models_config() -> ModelsConfig {
     ModelsConfig {
         segmentation: Some(model("tiny_yolo_seg.onnx")),
-        pose: Some(model("tiny_yolo_pose.onnx")),
         slowonly: Some(model("tiny_slowonly.onnx")),
         min_score: MIN_SCORE,
         threads: 1,
-        ..ModelsConfig::default()
+        ..ModelsConfig::with_pose(model("tiny_yolo_pose.onnx"))
     }
 }
 
@@ -384,14 +390,18 @@ fn model_perception_lifts_the_skeleton_and_measures_parcels_hands_and_actions() 
 #[test]
 fn run_recording_assesses_every_frame_and_writes_the_report() {
     let dir = make_recording("run");
-    let mut config = Config::default();
-    config.source.kind = "recording".into();
-    config.source.path = Some(dir.clone());
-    config.models = models_config();
+    let mut config = Config {
+        source: SourceConfig::Recording(RecordingSourceConfig {
+            path: dir.clone(),
+            seconds: None,
+            models: models_config(),
+        }),
+        ..Config::default()
+    };
     config.run.mode = RunMode::Fast;
     config.run.out = tmp("run-report");
-    config.validate().unwrap();
-    let outcome = run_recording(&config, Arc::new(Control::default())).unwrap();
+    let outcome =
+        run_configured(&config.validate().unwrap(), Arc::new(Control::default())).unwrap();
     let s = &outcome.summary;
     assert!(s.error.is_none(), "{:?}", s.error);
     assert!(!s.interrupted);
@@ -548,7 +558,6 @@ fn a_written_recording_reads_back_exactly() {
         assert_eq!(d.depth_z16, depth.depth_z16, "frame {k} depth");
         assert_eq!((d.width, d.height, d.depth_scale_m), (SW, SH, 0.000_125));
         assert_eq!(d.version, k as u64 + 1);
-        assert!(f.simulated.is_none() && f.truth.is_none());
         assert!(f.capture_ns >= last_capture);
         last_capture = f.capture_ns;
     }
@@ -722,7 +731,7 @@ fn model_perception_refuses_unfit_models_and_frames_without_images() {
         "{e}"
     );
     let e = ModelPerception::load(&ModelsConfig {
-        pose: Some(seg.clone()),
+        pose: seg.clone(),
         ..models_config()
     })
     .unwrap_err()
@@ -731,13 +740,6 @@ fn model_perception_refuses_unfit_models_and_frames_without_images() {
         e.contains("models.pose") && e.contains("YOLO11-pose"),
         "{e}"
     );
-    let e = ModelPerception::load(&ModelsConfig {
-        pose: None,
-        ..models_config()
-    })
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("models.pose"), "{e}");
 
     // SlowOnly labels without the paper's three.
     let dir = tmp("labels");
@@ -774,8 +776,6 @@ fn model_perception_refuses_unfit_models_and_frames_without_images() {
         world_from_camera: wfc,
         colour: None,
         depth: Some(Arc::new(depth_of(0))),
-        simulated: None,
-        truth: None,
     };
     let e = p.perceive(&frame).unwrap_err();
     assert!(matches!(

@@ -9,8 +9,10 @@ use std::time::Duration;
 
 use clap::{Parser, Subcommand};
 
-use hrc_pipeline::config::{Config, RunMode};
-use hrc_pipeline::runtime::{Control, Outcome, expected_frames, run_configured};
+use hrc_pipeline::config::{Config, RunMode, SourceConfig, ValidConfig};
+use hrc_pipeline::control::Control;
+use hrc_pipeline::launch::{expected_frames, run_configured};
+use hrc_pipeline::runtime::Outcome;
 
 #[derive(Parser)]
 #[command(
@@ -61,9 +63,12 @@ fn pct(x: f64) -> String {
 fn print_summary(o: &Outcome) {
     let s = &o.summary;
     println!();
+    let seed = s
+        .seed
+        .map_or(String::new(), |seed| format!(", seed {seed}"));
     println!(
-        "hrc {} ({:?}, seed {}): {} frames in {:.1} s sensor time, {:.2} s wall",
-        s.source, s.mode, s.seed, s.frames_assessed, s.sensor_span_s, s.wall_s
+        "hrc {} ({:?}{seed}): {} frames in {:.1} s sensor time, {:.2} s wall",
+        s.source, s.mode, s.frames_assessed, s.sensor_span_s, s.wall_s
     );
     println!();
     println!("| figure | paper | this run |");
@@ -153,13 +158,12 @@ fn progress(control: &Control, total: u64, done: &std::sync::atomic::AtomicBool)
     eprintln!();
 }
 
-fn execute(config: &Config) -> Result<Outcome, hrc_pipeline::Error> {
+fn execute(config: &ValidConfig) -> Result<Outcome, hrc_pipeline::Error> {
     let control = Arc::new(Control::default());
     let c = Arc::clone(&control);
     // Ctrl-C: stop the source; the stages drain and the report is written.
     let _ = ctrlc::set_handler(move || c.stop.store(true, Ordering::SeqCst));
     let done = Arc::new(std::sync::atomic::AtomicBool::new(false));
-    config.validate()?;
     let bar = if config.run.progress {
         let total = expected_frames(config)?.unwrap_or(0);
         let (c, d) = (Arc::clone(&control), Arc::clone(&done));
@@ -186,10 +190,10 @@ fn main() -> ExitCode {
             fast,
             out,
         } => {
-            let mut c = Config::default();
-            c.source.scenario = scenario;
-            c.source.seed = seed;
-            c.source.seconds = seconds;
+            let mut c = Config {
+                source: SourceConfig::sim(&scenario, seed, seconds),
+                ..Config::default()
+            };
             c.run.mode = if fast {
                 RunMode::Fast
             } else {
@@ -197,7 +201,13 @@ fn main() -> ExitCode {
             };
             c.run.progress = fast;
             c.run.out = out;
-            c
+            match c.validate() {
+                Ok(c) => c,
+                Err(e) => {
+                    eprintln!("hrc: error: {e}");
+                    return ExitCode::FAILURE;
+                }
+            }
         }
         Command::Run { config } => match Config::load(&config) {
             Ok(c) => c,

@@ -56,7 +56,7 @@ pub fn write<S: serde::Serialize>(
     })?;
     std::fs::write(&path, text + "\n").map_err(|e| Error::io(&path, e))?;
     let plots = plots::write_plots(dir, data)?;
-    let html = html::write_html(dir, &data.title, &value, &plots)?;
+    let html = html::write_html(dir, &value, data, &plots)?;
     let mut files = vec![path, dir.join("events.jsonl")];
     for p in &plots {
         files.push(p.png.clone());
@@ -64,6 +64,22 @@ pub fn write<S: serde::Serialize>(
     }
     files.push(html);
     Ok(files)
+}
+
+impl PlotData {
+    /// The series of a run's metrics, titled `title`.
+    pub fn from_metrics(metrics: &crate::metrics::Metrics, title: &str) -> Self {
+        let o = metrics.owas();
+        Self {
+            title: title.to_owned(),
+            owas: metrics.owas_series().to_vec(),
+            truth_share: (o.frames > 0).then_some(o.truth_share),
+            category_share: o.class_share,
+            pose_latency: metrics.pose_latency_series().to_vec(),
+            response: metrics.response_series().to_vec(),
+            trials: metrics.trials().to_vec(),
+        }
+    }
 }
 
 /// The time series the plots draw, gathered during a run.
@@ -83,15 +99,8 @@ pub struct PlotData {
     /// Per risky situation: sensor time (s) and the response time, risky assessment -> robot
     /// command (ms).
     pub response: Vec<(f64, f64)>,
+    /// Every grasp trial's outcome, in order.
+    pub trials: Vec<crate::metrics::TrialOutcome>,
 }
 
-/// One frame of the OWAS trend.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct OwasSample {
-    /// Sensor time, seconds.
-    pub t_s: f64,
-    /// The frame's category, 1-4.
-    pub category: Option<u8>,
-    /// The median over windows of 4 samples, 1-4.
-    pub smoothed: Option<u8>,
-}
+pub use crate::metrics::OwasSample;

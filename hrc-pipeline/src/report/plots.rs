@@ -719,6 +719,7 @@ mod tests {
                 .map(|i| (f64::from(i) / 30.0, 20.0 + f64::from(i % 7) * 1.5))
                 .collect(),
             response: vec![(1.0, 80.0), (2.5, 120.0), (5.0, 95.5)],
+            trials: Vec::new(),
         }
     }
 
@@ -824,6 +825,7 @@ mod tests {
                 category_share: [0.0, 1.0, 0.0, 0.0],
                 pose_latency: vec![(1.0, 15.0)],
                 response: vec![(1.0, 0.0)],
+                trials: Vec::new(),
             },
             // Constant values at one time, unknown categories, non-finite numbers.
             PlotData {
@@ -845,6 +847,7 @@ mod tests {
                     (4.0, f64::INFINITY),
                 ],
                 response: vec![(f64::NAN, f64::NAN), (1.0, -5.0)],
+                trials: Vec::new(),
             },
             // Out-of-range categories and huge values.
             PlotData {
@@ -865,6 +868,7 @@ mod tests {
                 category_share: [0.0; 4],
                 pose_latency: vec![(0.0, 1e308), (1.0, 1e308)],
                 response: vec![(-1e308, 1e308), (1e308, -1e308)],
+                trials: Vec::new(),
             },
         ];
         for data in &cases {

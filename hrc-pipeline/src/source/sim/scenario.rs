@@ -6,7 +6,8 @@
 //! ([`Scenario::builtin`]); `docs/scenarios.md` documents every field.
 //!
 //! ```
-//! use hrc_pipeline::scenario::Scenario;
+//! use hrc_pipeline::source::sim::scenario::Scenario;
+//!
 //! let paper = Scenario::builtin("paper")?;
 //! assert_eq!(paper.name, "paper");
 //! assert!(paper.task_count() >= 40);
@@ -21,9 +22,12 @@ use crate::error::{Error, Result};
 
 /// The shipped scenarios: name and TOML text.
 pub const BUILTIN: [(&str, &str); 3] = [
-    ("paper", include_str!("../scenarios/paper.toml")),
-    ("warehouse", include_str!("../scenarios/warehouse.toml")),
-    ("faults", include_str!("../scenarios/faults.toml")),
+    ("paper", include_str!("../../../scenarios/paper.toml")),
+    (
+        "warehouse",
+        include_str!("../../../scenarios/warehouse.toml"),
+    ),
+    ("faults", include_str!("../../../scenarios/faults.toml")),
 ];
 
 /// A whole scenario.

@@ -27,107 +27,27 @@ use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
 
-use hrc_owas::synth::{BodyDimensions, BodyPose};
-use hrc_owas::{
-    ActionCategory, Arms, Back, Keypoint, Layout, Legs, Load, PostureCode, PostureThresholds,
-};
-use hrc_ukf::tracker::BodyPose as TrackedPose;
+use hrc_owas::synth::{BodyDimensions, SynthPosture};
+use hrc_owas::{Arms, Back, Keypoint, Layout, Legs, Load, PostureCode, PostureThresholds};
+use hrc_ukf::tracker::BodyPose;
 use hrc_volumetric::Intrinsics;
 use hrc_volumetric::{BoxSpec, Camera, DepthNoise, Scene};
 
+use hrc_perception::skeleton_action::SkeletonAction;
+
 use crate::error::{Error, Result};
+use crate::feed::{self, FeedSender};
 use crate::frame::{Clock, DepthFrame, Frame, FrameSource};
 use crate::observation::{InstanceMask, MeasuredPose, Observation, ParcelDetection};
-use crate::scenario::{FaultSpec, LiftStyle, ParcelSpec, Scenario, TaskSpec};
+use crate::perceiver::SimulatedPerception;
+use crate::truth::{ParcelTruth, Trial, Truth, TruthFeed};
+
+pub mod scenario;
+
+use scenario::{FaultSpec, LiftStyle, ParcelSpec, Scenario, TaskSpec};
 
 /// The logistics factor the simulation's volumetric weights use, cm^3 per kg.
 pub const VOLUMETRIC_FACTOR_CM3_PER_KG: f64 = 6000.0;
-
-/// The three action classes (the paper's), as the ground truth labels them.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Action {
-    /// Bending down to a parcel, grasping it and rising with it.
-    Lifting,
-    /// Walking with a parcel.
-    Carrying,
-    /// Putting a held parcel in its new place (including above the shoulders, twisting).
-    Repositioning,
-}
-
-impl Action {
-    /// All classes, in label order.
-    pub const ALL: [Self; 3] = [Self::Lifting, Self::Carrying, Self::Repositioning];
-
-    /// The label text.
-    pub const fn label(self) -> &'static str {
-        match self {
-            Self::Lifting => "lifting",
-            Self::Carrying => "carrying",
-            Self::Repositioning => "repositioning",
-        }
-    }
-}
-
-/// One grasp trial: an approach to a parcel that ends in a grasp or not.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Trial {
-    /// Trial number, from 0.
-    pub id: usize,
-    /// The parcel instance approached.
-    pub parcel: usize,
-    /// Whether the operator grasps it.
-    pub grasp: bool,
-    /// When the approach starts, seconds.
-    pub start_s: f64,
-    /// When the hands close on the parcel (grasp trials), seconds.
-    pub grasp_s: Option<f64>,
-    /// When the trial ends (the operator has straightened after releasing the parcel, or has
-    /// stepped back from a reach), seconds.
-    pub end_s: f64,
-}
-
-/// One parcel instance of the run.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct ParcelTruth {
-    /// Instance number, from 0.
-    pub id: usize,
-    /// Its type's name.
-    pub kind: String,
-    /// Length, width, height, metres.
-    pub size_m: [f64; 3],
-    /// Real mass, kg.
-    pub weight_kg: f64,
-    /// Volumetric weight at [`VOLUMETRIC_FACTOR_CM3_PER_KG`], kg.
-    pub volumetric_weight_kg: f64,
-    /// Where it rests before the task, metres (box centre).
-    pub rest_position_m: [f64; 3],
-    /// When it appears, seconds.
-    pub spawn_s: f64,
-    /// When it leaves the scene, seconds.
-    pub remove_s: f64,
-}
-
-/// The ground truth of one frame.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Truth {
-    /// Scenario time, seconds.
-    pub time_s: f64,
-    /// The OWAS code of the generating posture.
-    pub code: PostureCode,
-    /// Its action category.
-    pub category: ActionCategory,
-    /// The action, when the operator is doing one of the three.
-    pub action: Option<Action>,
-    /// The parcel instance in the operator's hands.
-    pub holding: Option<usize>,
-    /// The grasp trial in progress.
-    pub trial: Option<usize>,
-    /// The true poses of the parcel of the current task, left hand, right hand.
-    pub bodies: [Option<TrackedPose>; 3],
-    /// The clean joints (the figure's keypoints in the scenario's layout).
-    pub joints: Vec<Keypoint>,
-}
 
 /// A depth rendering of a set of resting parcels, with their noisy masks.
 #[derive(Debug, Clone)]
@@ -148,12 +68,12 @@ type DepthAndMasks = (Arc<DepthFrame>, Vec<(usize, Arc<InstanceMask>)>);
 struct Segment {
     start_s: f64,
     end_s: f64,
-    from: BodyPose,
-    to: BodyPose,
+    from: SynthPosture,
+    to: SynthPosture,
     /// Walking from `from.position_m` to `to.position_m` with leg swing.
     walking: bool,
     holding: Option<usize>,
-    action: Option<Action>,
+    action: Option<SkeletonAction>,
     trial: Option<usize>,
     /// Parcel of the current task.
     parcel: Option<usize>,
@@ -169,8 +89,8 @@ struct Instance {
 }
 
 /// The arms and legs of the basic postures.
-fn neutral(dims: BodyDimensions) -> BodyPose {
-    let mut p = BodyPose::standing();
+fn neutral(dims: BodyDimensions) -> SynthPosture {
+    let mut p = SynthPosture::standing();
     p.dimensions = dims;
     p.left_arm_elevation_rad = 0.05;
     p.right_arm_elevation_rad = 0.05;
@@ -181,7 +101,7 @@ fn neutral(dims: BodyDimensions) -> BodyPose {
     p
 }
 
-fn carrying(base: BodyPose) -> BodyPose {
+fn carrying(base: SynthPosture) -> SynthPosture {
     let mut p = base;
     p.trunk_flexion_rad = 0.05;
     p.trunk_twist_rad = 0.0;
@@ -197,7 +117,7 @@ fn carrying(base: BodyPose) -> BodyPose {
     p
 }
 
-fn with_arms(mut p: BodyPose, elevation_rad: f64, elbow_rad: f64) -> BodyPose {
+fn with_arms(mut p: SynthPosture, elevation_rad: f64, elbow_rad: f64) -> SynthPosture {
     p.left_arm_elevation_rad = elevation_rad;
     p.right_arm_elevation_rad = elevation_rad;
     p.left_elbow_flexion_rad = elbow_rad;
@@ -206,7 +126,7 @@ fn with_arms(mut p: BodyPose, elevation_rad: f64, elbow_rad: f64) -> BodyPose {
 }
 
 /// Wrist midpoint of a pose, world.
-fn wrists(p: &BodyPose) -> Vector3<f64> {
+fn wrists(p: &SynthPosture) -> Vector3<f64> {
     let k = p.keypoints(Layout::Coco17);
     let at = |i: usize| {
         k.get(i)
@@ -233,13 +153,13 @@ fn solve(lo: f64, hi: f64, target: f64, f: impl Fn(f64) -> f64) -> f64 {
 /// The bent-down pose whose wrists are at `wrist_z_m`, facing `heading_rad`, its wrists over
 /// `over_m`.
 fn bend_pose(
-    base: BodyPose,
+    base: SynthPosture,
     style: LiftStyle,
     heading_rad: f64,
     twist_rad: f64,
     over_m: [f64; 2],
     wrist_z_m: f64,
-) -> BodyPose {
+) -> SynthPosture {
     let mut p = with_arms(base, 0.1, 0.1);
     p.heading_rad = heading_rad;
     p.position_m = [0.0, 0.0];
@@ -262,7 +182,7 @@ fn bend_pose(
     // Too high for this style's legs even at the smallest flexion: straighten the legs.
     if wrists(&p).z < wrist_z_m - 0.005 {
         p.trunk_flexion_rad = range.0;
-        let legs = |q: &mut BodyPose, k: f64| {
+        let legs = |q: &mut SynthPosture, k: f64| {
             q.left_hip_flexion_rad = hip * k;
             q.right_hip_flexion_rad = hip * k;
             q.left_knee_flexion_rad = knee * k;
@@ -295,7 +215,7 @@ fn ease(u: f64) -> f64 {
     u * u * (3.0 - 2.0 * u)
 }
 
-fn lerp_pose(a: &BodyPose, b: &BodyPose, u: f64) -> BodyPose {
+fn lerp_pose(a: &SynthPosture, b: &SynthPosture, u: f64) -> SynthPosture {
     let l = |x: f64, y: f64| x + (y - x) * u;
     let mut p = *a;
     p.position_m = [
@@ -328,7 +248,7 @@ const HIP_SWING_RAD: f64 = 0.3;
 const KNEE_SWING_RAD: f64 = 0.3;
 
 impl Segment {
-    fn pose_at(&self, t_s: f64) -> BodyPose {
+    fn pose_at(&self, t_s: f64) -> SynthPosture {
         let span = (self.end_s - self.start_s).max(1e-9);
         let u = ((t_s - self.start_s) / span).clamp(0.0, 1.0);
         if !self.walking {
@@ -354,7 +274,7 @@ impl Segment {
 }
 
 /// The hands' frame: origin at the wrist midpoint, axes of the heading plus the trunk twist.
-fn hands_frame(p: &BodyPose) -> Isometry3<f64> {
+fn hands_frame(p: &SynthPosture) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::from(wrists(p)),
         UnitQuaternion::from_axis_angle(&Vector3::z_axis(), p.heading_rad + p.trunk_twist_rad),
@@ -365,8 +285,8 @@ fn quat_wxyz(q: &UnitQuaternion<f64>) -> [f64; 4] {
     [q.w, q.i, q.j, q.k]
 }
 
-fn tracked(iso: &Isometry3<f64>) -> TrackedPose {
-    TrackedPose {
+fn tracked(iso: &Isometry3<f64>) -> BodyPose {
+    BodyPose {
         position_m: iso.translation.vector.into(),
         orientation: quat_wxyz(&iso.rotation),
     }
@@ -391,7 +311,7 @@ fn hand_pose(elbow: Vector3<f64>, wrist: Vector3<f64>) -> Isometry3<f64> {
 
 /// The OWAS code of a generating pose (the angles and the clean joints, not a classifier).
 fn truth_code(
-    pose: &BodyPose,
+    pose: &SynthPosture,
     joints_coco: &[Keypoint],
     walking: bool,
     load: Load,
@@ -455,6 +375,10 @@ pub struct Workcell {
     rendered: Option<Rendered>,
     empty: Option<Arc<DepthFrame>>,
     renders: u64,
+    /// Where the simulated perception's observations go, once it is made.
+    observations: Option<FeedSender<Observation>>,
+    /// Where the ground truth goes, once a recorder asks for it.
+    truths: Option<FeedSender<Truth>>,
 }
 
 impl Workcell {
@@ -498,6 +422,8 @@ impl Workcell {
             rendered: None,
             empty: None,
             renders: 0,
+            observations: None,
+            truths: None,
             scenario,
         };
         w.build_timeline(dims)?;
@@ -553,6 +479,26 @@ impl Workcell {
         n
     }
 
+    /// The simulated perception of this workcell: it receives the workcell's observation
+    /// of every frame made from now on (a second call replaces the first).
+    pub fn perception(&mut self) -> SimulatedPerception {
+        let (tx, rx) = feed::channel();
+        self.observations = Some(tx);
+        SimulatedPerception::new(rx)
+    }
+
+    /// The ground truth of this workcell's run: the parcels and the timeline, and the truth
+    /// of every frame made from now on (a second call replaces the first).
+    pub fn ground_truth(&mut self) -> TruthFeed {
+        let (tx, rx) = feed::channel();
+        self.truths = Some(tx);
+        TruthFeed {
+            parcels: self.parcels(),
+            timeline_s: self.timeline_s(),
+            frames: rx,
+        }
+    }
+
     /// Depth renderings made so far.
     pub fn renders(&self) -> u64 {
         self.renders
@@ -564,7 +510,7 @@ impl Workcell {
     }
 
     /// Walks the operator from `pose` to `to_m` (turning on the spot first), labelled as `seg`.
-    fn walk_to(&mut self, t: &mut f64, pose: &mut BodyPose, to_m: [f64; 2], seg: Segment) {
+    fn walk_to(&mut self, t: &mut f64, pose: &mut SynthPosture, to_m: [f64; 2], seg: Segment) {
         let Some(h) = heading_towards(pose.position_m, to_m) else {
             return;
         };
@@ -596,11 +542,11 @@ impl Workcell {
     fn approach(
         &mut self,
         t: &mut f64,
-        pose: &mut BodyPose,
+        pose: &mut SynthPosture,
         (parcel, at_m, yaw_deg): (&str, [f64; 2], f64),
         (style, twist_rad): (LiftStyle, f64),
         above_top_m: f64,
-    ) -> Result<(ParcelSpec, usize, usize, BodyPose, Segment)> {
+    ) -> Result<(ParcelSpec, usize, usize, SynthPosture, Segment)> {
         let spec = self.parcel_spec(parcel)?;
         let id = self.spawn(&spec, at_m, yaw_deg, *t);
         let trial = self.trials.len();
@@ -629,7 +575,14 @@ impl Workcell {
     }
 
     /// Appends a phase from `from` to `to` lasting `dt_s`, labelled as `tag`, and advances `t`.
-    fn phase(&mut self, t: &mut f64, from: BodyPose, to: BodyPose, dt_s: f64, tag: Segment) {
+    fn phase(
+        &mut self,
+        t: &mut f64,
+        from: SynthPosture,
+        to: SynthPosture,
+        dt_s: f64,
+        tag: Segment,
+    ) {
         self.push(Segment {
             from,
             to,
@@ -645,7 +598,7 @@ impl Workcell {
         let mut t = 0.0;
         let mut pose = neutral(dims);
         pose.position_m = sc.operator.start_m;
-        let plain = |from: BodyPose, to: BodyPose, t0: f64, dt: f64| Segment {
+        let plain = |from: SynthPosture, to: SynthPosture, t0: f64, dt: f64| Segment {
             start_s: t0,
             end_s: t0 + dt,
             from,
@@ -696,7 +649,7 @@ impl Workcell {
                             bottom,
                             1.1,
                             Segment {
-                                action: Some(Action::Lifting),
+                                action: Some(SkeletonAction::Lifting),
                                 ..tag
                             },
                         );
@@ -708,7 +661,7 @@ impl Workcell {
                             bottom,
                             *hold_s,
                             Segment {
-                                action: Some(Action::Lifting),
+                                action: Some(SkeletonAction::Lifting),
                                 holding: Some(id),
                                 ..tag
                             },
@@ -723,7 +676,7 @@ impl Workcell {
                             up,
                             1.0,
                             Segment {
-                                action: Some(Action::Lifting),
+                                action: Some(SkeletonAction::Lifting),
                                 holding: Some(id),
                                 ..tag
                             },
@@ -731,7 +684,7 @@ impl Workcell {
                         pose = up;
                         // Carry.
                         let carry_tag = Segment {
-                            action: Some(Action::Carrying),
+                            action: Some(SkeletonAction::Carrying),
                             holding: Some(id),
                             ..tag
                         };
@@ -763,7 +716,7 @@ impl Workcell {
                             place,
                             place_s,
                             Segment {
-                                action: Some(Action::Repositioning),
+                                action: Some(SkeletonAction::Repositioning),
                                 holding: Some(id),
                                 ..tag
                             },
@@ -775,7 +728,7 @@ impl Workcell {
                             place,
                             0.3,
                             Segment {
-                                action: Some(Action::Repositioning),
+                                action: Some(SkeletonAction::Repositioning),
                                 ..tag
                             },
                         );
@@ -930,7 +883,7 @@ impl Workcell {
         let rot = iso.rotation * UnitQuaternion::from_scaled_axis(dr);
         let dw = [self.normal(), self.normal(), self.normal()];
         MeasuredPose {
-            pose: TrackedPose {
+            pose: BodyPose {
                 position_m: (iso.translation.vector + dp).into(),
                 orientation: quat_wxyz(&rot),
             },
@@ -1209,6 +1162,17 @@ impl Workcell {
         };
         let index = self.frame;
         self.frame += 1;
+        // A receiver that is gone asks for nothing more; that is not the source's error.
+        if let Some(tx) = &self.observations
+            && !tx.send(index, observation)
+        {
+            self.observations = None;
+        }
+        if let Some(tx) = &self.truths
+            && !tx.send(index, truth)
+        {
+            self.truths = None;
+        }
         Ok(Frame {
             index,
             capture_ns: clock.now_ns(),
@@ -1217,8 +1181,6 @@ impl Workcell {
             world_from_camera: cam,
             colour: None,
             depth: Some(depth),
-            simulated: Some(Box::new(observation)),
-            truth: Some(Box::new(truth)),
         })
     }
 
@@ -1273,6 +1235,7 @@ impl FrameSource for Workcell {
 mod tests {
     #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
     use super::*;
+    use crate::observation::Perception;
 
     fn paper() -> Workcell {
         Workcell::new(Scenario::builtin("paper").unwrap(), 1, Layout::Coco17).unwrap()
@@ -1282,7 +1245,7 @@ mod tests {
     fn truth_codes_come_from_the_generating_angles() {
         let th = PostureThresholds::default();
         let dims = BodyDimensions::default();
-        let code = |p: &BodyPose, walking: bool, kg: f64| {
+        let code = |p: &SynthPosture, walking: bool, kg: f64| {
             truth_code(
                 p,
                 &p.keypoints(Layout::Coco17),
@@ -1346,20 +1309,29 @@ mod tests {
         let clock = Clock::start();
         let (mut a, mut b) = (paper(), paper());
         let mut c = Workcell::new(Scenario::builtin("paper").unwrap(), 2, Layout::Coco17).unwrap();
+        let mut feeds = [&mut a, &mut b, &mut c].map(|w| (w.perception(), w.ground_truth()));
         let mut held_frames = 0;
         for _ in 0..400 {
-            let (fa, fb, fc) = (
-                a.next_frame(&clock).unwrap().unwrap(),
-                b.next_frame(&clock).unwrap().unwrap(),
-                c.next_frame(&clock).unwrap().unwrap(),
-            );
+            let frames = [&mut a, &mut b, &mut c].map(|w| w.next_frame(&clock).unwrap().unwrap());
             // Missing joints are NaN, so compare the printed values (NaN prints equal).
-            let dbg = |f: &Frame| (format!("{:?}", f.simulated), format!("{:?}", f.truth));
-            let (da, db, dc) = (dbg(&fa), dbg(&fb), dbg(&fc));
-            assert!(da == db, "same seed, different frame {}", fa.index);
+            let seen: Vec<(String, String, Truth)> = frames
+                .iter()
+                .zip(&mut feeds)
+                .map(|(f, (perception, truth))| {
+                    let t = truth.frames.take(f.index).unwrap();
+                    let obs = perception.perceive(f).unwrap();
+                    (format!("{obs:?}"), format!("{t:?}"), t)
+                })
+                .collect();
+            let (da, db, dc) = (&seen[0], &seen[1], &seen[2]);
+            assert!(
+                da.0 == db.0 && da.1 == db.1,
+                "same seed, different frame {}",
+                frames[0].index
+            );
             assert!(da.1 == dc.1, "the truth does not depend on the seed");
             assert!(da.0 != dc.0, "another seed, same noise");
-            let t = fa.truth.unwrap();
+            let t = &da.2;
             if t.holding.is_some() {
                 held_frames += 1;
                 let (Some(p), Some(l), Some(r)) = (t.bodies[0], t.bodies[1], t.bodies[2]) else {

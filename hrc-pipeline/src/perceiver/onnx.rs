@@ -1,6 +1,6 @@
 //! Perception of real frames with ONNX models (feature `onnx`): [`ModelPerception`] turns a
-//! frame's colour and aligned depth into an [`Observation`], and [`run_recording`] runs the
-//! whole pipeline on a recorded session (`docs/recording.md`).
+//! frame's colour and aligned depth into an [`Observation`] (`crate::launch` runs it on a
+//! recorded session, `docs/recording.md`).
 //!
 //! - **Skeleton** (`models.pose`, required): a YOLO11-pose model (COCO-17 keypoints). On
 //!   each frame the highest-score person is taken; its keypoints are lifted to 3D with
@@ -25,7 +25,7 @@
 //!   measured (identity) and their rates are 0.
 //! - **Action** (`models.slowonly`, optional): a SlowOnly model whose labels include
 //!   `lifting`, `carrying` and `repositioning`. Every fourth camera frame is preprocessed
-//!   into the clip sampler ([`hrc_perception::action::ClipSampler`]; after a dropped frame
+//!   into the clip sampler ([`hrc_perception::slowonly::ClipSampler`]; after a dropped frame
 //!   the next one is taken), and each time a clip of 8 is complete it is classified; the
 //!   last scores are repeated on the frames between clips ([`Observation::action`] is
 //!   `None` before the first clip).
@@ -41,30 +41,22 @@ use std::sync::Arc;
 use nalgebra::{Isometry3, Point3};
 
 use hrc_owas::{Keypoint, Layout};
-use hrc_perception::ImageView;
-use hrc_perception::action::{ClipSampler, FRAME_INTERVAL, PAPER_LABELS, preprocess_frame};
-use hrc_perception::lift::{self, DepthView, Keypoint2d, Lifter, SampleConfig};
+use hrc_perception::lift::{self, Keypoint2d, Lifter, SampleConfig};
 use hrc_perception::mask::MaskWindow;
 use hrc_perception::models::{SlowOnly, Yolo};
 use hrc_perception::onnx::ModelOptions;
+use hrc_perception::slowonly::{ClipSampler, FRAME_INTERVAL, PAPER_LABELS, preprocess_frame};
 use hrc_perception::yolo::{Detection, NmsConfig, PostprocessConfig, YoloTask};
+use hrc_perception::{DepthView, ImageView};
 use hrc_ukf::tracker::BodyPose;
 use hrc_volumetric::Intrinsics;
 
-use crate::config::{Config, ModelsConfig};
+use crate::config::ModelsConfig;
 use crate::error::{Error, Result};
 use crate::frame::{DepthFrame, Frame};
 use crate::observation::{
     ActionScores, InstanceMask, MeasuredPose, Observation, ParcelDetection, Perception,
 };
-use crate::recording::RecordingSource;
-use crate::robot::SimRobot;
-use crate::runtime::{Control, Outcome, RunSetup, run};
-
-/// The robot's home when `robot.home_m` is not set (a recording has no scenario), metres.
-pub const DEFAULT_HOME_M: [f64; 3] = [1.5, 1.5, 1.0];
-/// The container's position when `robot.container_m` is not set, metres.
-pub const DEFAULT_CONTAINER_M: [f64; 3] = [2.0, 0.0, 0.8];
 
 /// COCO-17 indices of the wrists.
 const LEFT_WRIST: usize = 9;
@@ -129,7 +121,7 @@ fn config_err(name: &str, message: String) -> Error {
 
 impl ModelPerception {
     /// Loads the models of `config` with `config.threads` ONNX Runtime threads each. Fails
-    /// when the pose model is not set or is not a 17-keypoint pose model, when the
+    /// when the pose model is not a 17-keypoint pose model, when the
     /// segmentation model is not a segmentation model or lacks `parcel_class` or
     /// `hand_class` (the error lists its classes), or when the SlowOnly labels lack
     /// `lifting`, `carrying` or `repositioning` (the error lists them).
@@ -151,12 +143,7 @@ impl ModelPerception {
             },
             ..PostprocessConfig::default()
         };
-        let pose_file = config.pose.as_deref().ok_or_else(|| {
-            config_err(
-                "models.pose",
-                "model perception needs a YOLO11-pose model (COCO-17 keypoints)".into(),
-            )
-        })?;
+        let pose_file = config.pose.as_path();
         let pose_path = pose_file.display().to_string();
         let pose = Yolo::load(pose_file, &options)?.with_config(post.clone());
         match pose.task() {
@@ -818,64 +805,4 @@ fn file_name(path: &str) -> String {
     Path::new(path)
         .file_name()
         .map_or_else(|| path.to_owned(), |n| n.to_string_lossy().into_owned())
-}
-
-/// Runs the pipeline on the recording at `config.source.path` (`source.kind = "recording"`)
-/// with the models of `config.models` and the simulated robot (home `robot.home_m`, else
-/// [`DEFAULT_HOME_M`]; container `robot.container_m`, else [`DEFAULT_CONTAINER_M`]; limits
-/// `robot.limits`). A recording has no ground truth: the report's agreement figures are
-/// empty. `source.seconds`, when set, keeps the frames within that many seconds of the
-/// first.
-pub fn run_recording(config: &Config, control: Arc<Control>) -> Result<Outcome> {
-    config.validate()?;
-    if config.source.kind != "recording" {
-        return Err(config_err(
-            "source.kind",
-            format!(
-                "'{}': run_recording needs source.kind = \"recording\"",
-                config.source.kind
-            ),
-        ));
-    }
-    if config.source.layout != "coco17" {
-        return Err(config_err(
-            "source.layout",
-            format!(
-                "'{}': a recording's skeleton comes from the YOLO11-pose model, whose layout is \
-                 coco17",
-                config.source.layout
-            ),
-        ));
-    }
-    let dir = config.source.path.as_deref().ok_or_else(|| {
-        config_err(
-            "source.path",
-            "a recording source needs its directory".into(),
-        )
-    })?;
-    let mut source = RecordingSource::open(dir)?;
-    if let Some(s) = config.source.seconds {
-        source = source.with_duration(s);
-    }
-    let perception = ModelPerception::load(&config.models)?;
-    let home = config.robot.home_m.unwrap_or(DEFAULT_HOME_M);
-    let container = config.robot.container_m.unwrap_or(DEFAULT_CONTAINER_M);
-    let limits = config.robot.limits;
-    let robot = SimRobot::new(home, limits)?;
-    let weight_limit = config.decision.weight_limit_kg.unwrap_or(limits.payload_kg);
-    run(
-        source,
-        perception,
-        robot,
-        RunSetup {
-            config: config.clone(),
-            seed: config.source.seed,
-            parcels: Vec::new(),
-            timeline_s: 0.0,
-            home_m: home,
-            container_m: container,
-            weight_limit_kg: weight_limit,
-        },
-        control,
-    )
 }

@@ -11,14 +11,16 @@
 //! limit admits it, so the robot never takes an unweighed parcel); an operator not seen for
 //! `human_memory_s` is at distance 0 (unsafe).
 
-use std::path::Path;
+use std::time::{Duration, Instant};
 
 use hrc_bt::{EntryId, Status, Tree, Value};
 use hrc_perception::skeleton_action::SkeletonAction;
 use hrc_ukf::tracker::BodyEstimate;
 
-use crate::config::DecisionConfig;
+use super::{Assessed, Recognised, Stage};
+use crate::config::{DecisionConfig, RunMode, TreeChoice};
 use crate::error::{Error, Result};
+use crate::frame::Clock;
 use crate::robot::{Robot, RobotCommand, RobotState};
 use crate::stages::{GraspOutput, OwasOutput};
 
@@ -97,7 +99,7 @@ fn xyz(p: [f64; 3]) -> String {
 }
 
 impl<R: Robot> DecisionStage<R> {
-    /// The stage with the tree named by `config.tree` (`reactive`, `paper` or an XML path).
+    /// The stage with the tree `config.tree`.
     pub fn new(
         config: &DecisionConfig,
         fatigue_threshold: f64,
@@ -106,10 +108,12 @@ impl<R: Robot> DecisionStage<R> {
         container_m: [f64; 3],
         mut robot: R,
     ) -> Result<Self> {
-        let xml = match config.tree.as_str() {
-            "reactive" => hrc_bt::paper::ROLE_ALLOCATION_REACTIVE_XML.to_owned(),
-            "paper" => hrc_bt::paper::ROLE_ALLOCATION_XML.to_owned(),
-            path => std::fs::read_to_string(Path::new(path)).map_err(|e| Error::io(path, e))?,
+        let xml = match &config.tree {
+            TreeChoice::Reactive => hrc_bt::paper::ROLE_ALLOCATION_REACTIVE_XML.to_owned(),
+            TreeChoice::Paper => hrc_bt::paper::ROLE_ALLOCATION_XML.to_owned(),
+            TreeChoice::Xml(path) => {
+                std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?
+            }
         };
         let registry = hrc_bt::paper::registry()?;
         let mut tree = registry.create_tree_from_text(&xml, None)?;
@@ -304,17 +308,261 @@ impl<R: Robot> DecisionStage<R> {
     }
 }
 
+/// A tick between assessments.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Ticked {
+    /// No assessment for longer than `stale_after_s`: the robot was stopped and the tree not
+    /// ticked (once per stale period).
+    Stale {
+        /// Sensor time, seconds.
+        t_s: f64,
+        /// The last assessment's time, seconds.
+        since_s: f64,
+    },
+    /// The tree was ticked.
+    Ran(TickResult),
+}
+
+/// Why a risky situation was left to the human.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LeftReason {
+    /// The robot was already running a step.
+    RobotBusy,
+    /// The operator was still handling a parcel.
+    OperatorBusy,
+    /// The parcel is over the weight limit or not measured.
+    Weight,
+    /// Someone within the safety distance, or another branch of the tree.
+    Other,
+}
+
+impl LeftReason {
+    /// The reason in words (`events.jsonl`).
+    pub const fn text(self) -> &'static str {
+        match self {
+            Self::RobotBusy => "robot busy",
+            Self::OperatorBusy => "operator handling a parcel",
+            Self::Weight => "parcel over the weight limit or not measured",
+            Self::Other => "safety distance or tree",
+        }
+    }
+}
+
+/// What became of a risky situation (the fatigue level crossing the threshold).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RiskAnswer {
+    /// The robot was sent a step on the same tick.
+    Responded,
+    /// The tree left it to the human.
+    LeftToHuman(LeftReason),
+}
+
+/// An assessed frame's decision.
+#[derive(Debug)]
+pub struct FrameDecision {
+    /// Fixed-rate ticks between the previous frame and this one (fast mode).
+    pub before: Vec<Ticked>,
+    /// Assessments came back after a stale period.
+    pub resumed: bool,
+    /// The frame's assessment.
+    pub assessed: Assessed,
+    /// The recognised action.
+    pub action: Option<SkeletonAction>,
+    /// The tick on the assessment.
+    pub result: TickResult,
+    /// When the tick's command was sent, nanoseconds on the run's clock.
+    pub sent_ns: u64,
+    /// The frame's risky situation, if one began.
+    pub risk: Option<RiskAnswer>,
+}
+
+/// What the decision stage tells the recorder, in the order it happened.
+#[derive(Debug)]
+pub enum Decided {
+    /// Fixed-rate ticks while waiting for an assessment (real time).
+    Ticks(Vec<Ticked>),
+    /// An assessed frame.
+    Frame(Box<FrameDecision>),
+    /// The input ended: the robot was stopped at `t_s`.
+    End {
+        /// Sensor time of the last assessment, seconds.
+        t_s: f64,
+        /// Ticks of the run.
+        ticks: u64,
+        /// Commands sent in the run.
+        commands: u64,
+    },
+}
+
+/// The decision stage as the runtime runs it: ticks the tree on each assessment and at
+/// `tick_hz` between them (on the sensor clock in fast mode, on the wall clock in real
+/// time), stops the robot when assessments go stale.
+#[derive(Debug)]
+pub struct Decider<R: Robot> {
+    stage: DecisionStage<R>,
+    mode: RunMode,
+    clock: Clock,
+    weight_limit_kg: f64,
+    tick_dt_s: f64,
+    stale_after_s: f64,
+    next_tick_s: Option<f64>,
+    last_assessed: Option<(f64, Instant)>,
+    stale: bool,
+    next_wall_tick: Instant,
+}
+
+impl<R: Robot> Decider<R> {
+    /// Runs `stage` in `mode`, stamping commands on `clock`.
+    pub fn new(stage: DecisionStage<R>, mode: RunMode, clock: Clock, weight_limit_kg: f64) -> Self {
+        let tick_dt_s = 1.0 / stage.config.tick_hz;
+        let stale_after_s = stage.config.stale_after_s;
+        Self {
+            stage,
+            mode,
+            clock,
+            weight_limit_kg,
+            tick_dt_s,
+            stale_after_s,
+            next_tick_s: None,
+            last_assessed: None,
+            stale: false,
+            next_wall_tick: Instant::now() + Duration::from_secs_f64(tick_dt_s),
+        }
+    }
+
+    /// A fixed-rate tick at `now_s`, or the stale stop.
+    fn fixed_tick(&mut self, now_s: f64) -> Result<Option<Ticked>> {
+        if let Some((last, _)) = self.last_assessed
+            && now_s - last > self.stale_after_s
+        {
+            if self.stale {
+                return Ok(None);
+            }
+            self.stale = true;
+            self.stage.stop(now_s)?;
+            return Ok(Some(Ticked::Stale {
+                t_s: now_s,
+                since_s: last,
+            }));
+        }
+        self.stage.tick(now_s).map(|r| Some(Ticked::Ran(r)))
+    }
+}
+
+impl<R: Robot + 'static> Stage for Decider<R> {
+    type In = (Assessed, Recognised);
+    type Out = Decided;
+
+    fn handle(
+        &mut self,
+        (assessed, recognised): (Assessed, Recognised),
+    ) -> Result<Option<Decided>> {
+        let t = assessed.grasped.perceived.timestamp_s;
+        let mut before = Vec::new();
+        // Sensor-time fixed-rate ticks up to this frame.
+        if self.mode == RunMode::Fast {
+            let mut nt = self.next_tick_s.unwrap_or(t);
+            while nt < t {
+                before.extend(self.fixed_tick(nt)?);
+                nt += self.tick_dt_s;
+            }
+            self.next_tick_s = Some(nt.max(t + self.tick_dt_s));
+        }
+        let resumed = std::mem::take(&mut self.stale);
+        self.last_assessed = Some((t, Instant::now()));
+        let g = &assessed.grasped;
+        let input = DecisionInput {
+            timestamp_s: t,
+            owas: assessed.owas.clone(),
+            action: recognised.action,
+            grasp: g.grasp.clone(),
+            bodies: g.bodies,
+            joints_m: g
+                .perceived
+                .observation
+                .skeleton
+                .as_ref()
+                .map(|s| s.iter().filter_map(|k| k.valid_position(0.3)).collect())
+                .unwrap_or_default(),
+        };
+        let weight_known = input
+            .grasp
+            .target
+            .as_ref()
+            .is_some_and(|x| x.estimate.weight_kg <= self.weight_limit_kg);
+        let holding = input.grasp.holding
+            || matches!(
+                input.action,
+                Some(SkeletonAction::Carrying | SkeletonAction::Repositioning)
+            );
+        let running_before = self.stage.robot_running();
+        let result = self.stage.assess(input)?;
+        let sent_ns = self.clock.now_ns();
+        let risk = assessed.owas.risk_rising.then_some(match &result.command {
+            Some(RobotCommand::Step { .. }) => RiskAnswer::Responded,
+            _ => RiskAnswer::LeftToHuman(if running_before {
+                LeftReason::RobotBusy
+            } else if holding {
+                LeftReason::OperatorBusy
+            } else if !weight_known {
+                LeftReason::Weight
+            } else {
+                LeftReason::Other
+            }),
+        });
+        Ok(Some(Decided::Frame(Box::new(FrameDecision {
+            before,
+            resumed,
+            action: recognised.action,
+            assessed,
+            result,
+            sent_ns,
+            risk,
+        }))))
+    }
+
+    fn deadline(&self) -> Option<Instant> {
+        (self.mode == RunMode::Realtime).then_some(self.next_wall_tick)
+    }
+
+    fn on_deadline(&mut self) -> Result<Option<Decided>> {
+        // The next grid point; after a stall, one period from now (no burst of catch-up
+        // ticks).
+        let period = Duration::from_secs_f64(self.tick_dt_s);
+        self.next_wall_tick += period;
+        let now = Instant::now();
+        if self.next_wall_tick < now {
+            self.next_wall_tick = now + period;
+        }
+        let Some((t, at)) = self.last_assessed else {
+            return Ok(None);
+        };
+        let ticked = self.fixed_tick(t + at.elapsed().as_secs_f64())?;
+        Ok(ticked.map(|k| Decided::Ticks(vec![k])))
+    }
+
+    fn finish(&mut self) -> Result<Option<Decided>> {
+        let t_s = self.last_assessed.map_or(0.0, |l| l.0);
+        self.stage.stop(t_s)?;
+        Ok(Some(Decided::End {
+            t_s,
+            ticks: self.stage.ticks(),
+            commands: self.stage.commands(),
+        }))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
     use super::*;
-    use crate::robot::{SimRobot, SimRobotLimits};
+    use crate::robot::sim::{SimRobot, SimRobotLimits};
     use crate::stages::MeasuredParcel;
     use hrc_owas::{Layout, Skeleton, StreamConfig, StreamingClassifier};
 
     fn owas(level: f64) -> OwasOutput {
         let mut s = StreamingClassifier::new(StreamConfig::default()).unwrap();
-        let k = hrc_owas::synth::BodyPose::standing().keypoints(Layout::Coco17);
+        let k = hrc_owas::synth::SynthPosture::standing().keypoints(Layout::Coco17);
         OwasOutput {
             assessment: s
                 .push(0.0, &Skeleton::new(Layout::Coco17, &k).unwrap(), None)

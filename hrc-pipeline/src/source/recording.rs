@@ -385,8 +385,6 @@ impl FrameSource for RecordingSource {
             world_from_camera: self.meta.world_from_camera,
             colour: Some(Arc::new(colour)),
             depth: Some(Arc::new(depth)),
-            simulated: None,
-            truth: None,
         }))
     }
 
