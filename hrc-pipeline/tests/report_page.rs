@@ -274,6 +274,13 @@ fn every_image_loads_and_the_paper_table_is_there() -> TestResult {
     let page = write_report(&dir)?;
     let html = std::fs::read_to_string(&page)?;
     assert!(html.contains("<table id=\"paper-figures\">"));
+    // The plots the writer made (four with the `report` feature's plotters, none without);
+    // the page shows each.
+    let svgs = std::fs::read_dir(&dir)?
+        .filter_map(|entry| entry.ok())
+        .filter(|entry| entry.path().extension().is_some_and(|ext| ext == "svg"))
+        .count();
+    assert_eq!(html.matches("<img ").count(), svgs);
 
     let Some(binary) = chromium() else {
         skip("no chromium on PATH (install Debian's `chromium` or set HRC_CHROMIUM)");
@@ -281,21 +288,22 @@ fn every_image_loads_and_the_paper_table_is_there() -> TestResult {
     };
 
     let check = check_page(&binary, &dir, "report.html")?;
-    assert_eq!(check.images, "4", "the report's plots: {check:?}");
+    assert_eq!(
+        check.images,
+        svgs.to_string(),
+        "the report's plots: {check:?}"
+    );
     assert_eq!(check.broken, "", "images that did not load");
     assert_eq!(check.paper_rows, PAPER_ROWS.to_string());
     assert_eq!(check.first_figure, "pose update rate");
     assert_eq!(check.scripts, "0", "the report has no script");
 
     // The check itself sees a broken image.
-    let spoiled = html.replacen("src=\"pose_latency.svg\"", "src=\"missing.svg\"", 1);
-    assert_ne!(spoiled, html);
+    let spoiled = html.replacen("</body>", "<img src=\"missing.svg\" alt=\"\"></body>", 1);
     std::fs::write(dir.join("spoiled.html"), spoiled)?;
     let check = check_page(&binary, &dir, "spoiled.html")?;
-    assert_eq!(
-        (check.images.as_str(), check.broken.as_str()),
-        ("4", "missing.svg")
-    );
+    assert_eq!(check.images, (svgs + 1).to_string());
+    assert_eq!(check.broken, "missing.svg");
 
     if let Some(shot) = std::env::var_os("HRC_REPORT_SCREENSHOT") {
         let profile = TempDir::new("shot")?;
