@@ -4,7 +4,7 @@
 //! With the feature `ndarray`, depth images and masks can also be borrowed from `ndarray`
 //! views `[height, width]` without copying, whenever each row is packed (column stride 1): a
 //! standard-layout array, a crop of a larger one, padded rows. A transposed view, a column
-//! step or a negative stride is refused with [`Error::ArrayLayout`]; `as_standard_layout()`
+//! step or a negative stride is refused with `Error::ArrayLayout`; `as_standard_layout()`
 //! makes a copy that can be borrowed.
 
 use crate::error::{Error, Result};
