@@ -648,13 +648,25 @@ impl Config {
         Self::from_toml(&path.display().to_string(), &text)
     }
 
-    /// Parses and checks TOML text; `name` says where it came from.
+    /// Parses and checks TOML text; `name` says where it came from. Without the `toml`
+    /// feature: [`Error::FeatureDisabled`].
     pub fn from_toml(name: &str, text: &str) -> Result<ValidConfig> {
-        let c: Self = toml::from_str(text).map_err(|e| Error::Config {
-            name: name.to_owned(),
-            message: e.to_string(),
-        })?;
-        c.validate()
+        #[cfg(feature = "toml")]
+        {
+            let c: Self = toml::from_str(text).map_err(|e| Error::Config {
+                name: name.to_owned(),
+                message: e.to_string(),
+            })?;
+            c.validate()
+        }
+        #[cfg(not(feature = "toml"))]
+        {
+            let _ = (name, text);
+            Err(Error::FeatureDisabled {
+                what: "reading a configuration file",
+                feature: "toml",
+            })
+        }
     }
 
     /// Checks every value; the checked configuration is what a run takes.

@@ -33,8 +33,16 @@ pub enum Error {
     /// The robot driver reported an error.
     #[error("robot: {0}")]
     Robot(String),
+    /// A part of the crate that this build leaves out (a cargo feature).
+    #[error("{what} needs the `{feature}` feature of hrc-pipeline")]
+    FeatureDisabled {
+        /// What was asked for.
+        what: &'static str,
+        /// The feature to enable.
+        feature: &'static str,
+    },
     /// Reading or writing a file.
-    #[error("{}: {source}", path.display())]
+    #[error("{}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
@@ -42,7 +50,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// Writing JSON.
-    #[error("{what}: {source}")]
+    #[error("{what}")]
     Json {
         /// What was being written.
         what: String,
@@ -58,23 +66,36 @@ pub enum Error {
         message: String,
     },
     /// From `hrc-owas`.
-    #[error("owas: {0}")]
+    #[error(transparent)]
     Owas(#[from] hrc_owas::Error),
     /// From `hrc-ukf`.
-    #[error("ukf: {0}")]
+    #[error(transparent)]
     Ukf(#[from] hrc_ukf::Error),
     /// From `hrc-volumetric`.
-    #[error("volumetric: {0}")]
+    #[error(transparent)]
     Volumetric(#[from] hrc_volumetric::Error),
     /// From `hrc-bt`.
-    #[error("bt: {0}")]
+    #[error(transparent)]
     Bt(#[from] hrc_bt::Error),
     /// From `hrc-perception`.
-    #[error("perception: {0}")]
+    #[error(transparent)]
     Perception(#[from] hrc_perception::Error),
 }
 
 impl Error {
+    /// The message and the messages of its causes, `: `-separated (what `summary.json` and
+    /// the `hrc` program show).
+    pub fn chain(&self) -> String {
+        let mut text = self.to_string();
+        let mut cause = std::error::Error::source(self);
+        while let Some(c) = cause {
+            text.push_str(": ");
+            text.push_str(&c.to_string());
+            cause = c.source();
+        }
+        text
+    }
+
     /// An I/O error on `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Self::Io {

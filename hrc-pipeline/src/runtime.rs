@@ -491,7 +491,7 @@ where
         tracker_resets: resets,
         owas_session: session
             .unwrap_or_else(|| hrc_owas::stream::SummaryAccumulator::default().summary()),
-        error: error.as_ref().map(ToString::to_string),
+        error: error.as_ref().map(Error::chain),
         interrupted,
     };
     let summary = Summary::new(facts, &metrics, stats);

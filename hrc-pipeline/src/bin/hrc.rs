@@ -204,7 +204,7 @@ fn main() -> ExitCode {
             match c.validate() {
                 Ok(c) => c,
                 Err(e) => {
-                    eprintln!("hrc: error: {e}");
+                    eprintln!("hrc: error: {}", e.chain());
                     return ExitCode::FAILURE;
                 }
             }
@@ -212,7 +212,7 @@ fn main() -> ExitCode {
         Command::Run { config } => match Config::load(&config) {
             Ok(c) => c,
             Err(e) => {
-                eprintln!("hrc: error: {e}");
+                eprintln!("hrc: error: {}", e.chain());
                 return ExitCode::FAILURE;
             }
         },
@@ -230,7 +230,7 @@ fn main() -> ExitCode {
             }
         }
         Err(e) => {
-            eprintln!("hrc: error: {e}");
+            eprintln!("hrc: error: {}", e.chain());
             ExitCode::FAILURE
         }
     }

@@ -254,16 +254,34 @@ pub enum FaultSpec {
 
 impl Scenario {
     /// Parses and validates a scenario from TOML text; `name` says where it came from.
+    /// Without the `toml` feature: [`Error::FeatureDisabled`].
     pub fn from_toml(name: &str, text: &str) -> Result<Self> {
-        let scenario: Self = toml::from_str(text).map_err(|e| Error::Scenario {
-            name: name.to_owned(),
-            message: e.to_string(),
-        })?;
-        scenario.validate().map_err(|message| Error::Scenario {
+        #[cfg(feature = "toml")]
+        {
+            let scenario: Self = toml::from_str(text).map_err(|e| Error::Scenario {
+                name: name.to_owned(),
+                message: e.to_string(),
+            })?;
+            scenario.check(name)?;
+            Ok(scenario)
+        }
+        #[cfg(not(feature = "toml"))]
+        {
+            let _ = (name, text);
+            Err(Error::FeatureDisabled {
+                what: "reading a scenario",
+                feature: "toml",
+            })
+        }
+    }
+
+    /// Checks a scenario made in code the way [`Scenario::from_toml`] checks a file; `name`
+    /// says where it came from.
+    pub fn check(&self, name: &str) -> Result<()> {
+        self.validate().map_err(|message| Error::Scenario {
             name: name.to_owned(),
             message,
-        })?;
-        Ok(scenario)
+        })
     }
 
     /// A shipped scenario by name (see [`BUILTIN`]).

@@ -1,0 +1,120 @@
+//! The depth image of the resting parcels (hrc_volumetric's D435-like renderer) and their
+//! noisy masks, re-rendered only when the set of resting parcels changes.
+
+use std::sync::Arc;
+
+use rand::RngExt;
+
+use hrc_volumetric::{BoxSpec, DepthNoise, Scene};
+
+use super::*;
+use crate::error::Result;
+use crate::frame::DepthFrame;
+use crate::observation::InstanceMask;
+
+/// A depth rendering of a set of resting parcels, with their noisy masks.
+#[derive(Debug, Clone)]
+pub(super) struct Rendered {
+    pub(super) resting: Vec<usize>,
+    pub(super) depth: Arc<DepthFrame>,
+    pub(super) masks: Vec<Arc<InstanceMask>>,
+}
+
+/// The depth image and the masks of the parcels in it.
+pub(super) type DepthAndMasks = (Arc<DepthFrame>, Vec<(usize, Arc<InstanceMask>)>);
+
+impl Workcell {
+    /// Renders the resting parcels if their set changed.
+    pub(super) fn depth_for(&mut self, t_s: f64) -> Result<DepthAndMasks> {
+        let resting: Vec<usize> = (0..self.instances.len())
+            .filter(|&id| matches!(self.parcel_pose(id, t_s), Some((_, false))))
+            .collect();
+        if let Some(r) = &self.rendered
+            && r.resting == resting
+        {
+            return Ok((
+                Arc::clone(&r.depth),
+                resting
+                    .iter()
+                    .copied()
+                    .zip(r.masks.iter().cloned())
+                    .collect(),
+            ));
+        }
+        if resting.is_empty()
+            && let Some(empty) = &self.empty
+        {
+            self.rendered = Some(Rendered {
+                resting,
+                depth: Arc::clone(empty),
+                masks: Vec::new(),
+            });
+            return Ok((Arc::clone(empty), Vec::new()));
+        }
+        let boxes = resting
+            .iter()
+            .filter_map(|&id| self.instances.get(id))
+            .map(|inst| BoxSpec {
+                size_m: inst.truth.size_m,
+                world_from_box: inst.rest,
+            })
+            .collect();
+        self.renders += 1;
+        let scene = Scene {
+            camera: self.camera,
+            boxes,
+            noise: DepthNoise::d435(),
+            depth_scale_m: 0.001,
+            seed: self
+                .seed
+                .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                .wrapping_add(self.renders),
+        };
+        let r = scene.render()?;
+        let (w, h) = (r.width, r.height);
+        let flip = self.scenario.operator.mask_edge_flip;
+        let mut masks = Vec::with_capacity(r.masks.len());
+        for m in &r.masks {
+            let mut data = m.clone();
+            // Flip boundary pixels: a segmenter's edge is uncertain by about a pixel.
+            let (wu, hu) = (w as usize, h as usize);
+            for y in 1..hu.saturating_sub(1) {
+                for x in 1..wu.saturating_sub(1) {
+                    let i = y * wu + x;
+                    let c = m.get(i).copied().unwrap_or(0);
+                    let edge = [i - 1, i + 1, i - wu, i + wu]
+                        .iter()
+                        .any(|&j| m.get(j).copied().unwrap_or(0) != c);
+                    if edge
+                        && self.rng.random::<f64>() < flip
+                        && let Some(d) = data.get_mut(i)
+                    {
+                        *d = 255 - c;
+                    }
+                }
+            }
+            masks.push(Arc::new(InstanceMask {
+                width: w,
+                height: h,
+                data,
+            }));
+        }
+        let depth = Arc::new(DepthFrame {
+            width: w,
+            height: h,
+            depth_z16: r.depth_z16,
+            depth_scale_m: r.depth_scale_m,
+            version: self.renders,
+        });
+        let out = resting.iter().copied().zip(masks.iter().cloned()).collect();
+        if resting.is_empty() {
+            self.empty = Some(Arc::clone(&depth));
+        }
+        self.rendered = Some(Rendered {
+            resting,
+            depth: Arc::clone(&depth),
+            masks,
+        });
+        Ok((depth, out))
+    }
+}
