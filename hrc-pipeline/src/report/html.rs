@@ -516,10 +516,21 @@ fn figure_rows(run: &Run<'_>) -> Vec<FigureRow> {
         span: 1,
         definition: "Mean time from the risky OWAS result to the robot command it causes, on \
                      the same tick.",
-        includes: format!(
-            "Only the situations the robot took over ({responses}{of_risky}; the timeline shows \
-             the rest). Not the robot's own motion.{capture}"
-        ),
+        includes: if responses > 0 {
+            format!(
+                "Only the situations the robot took over ({responses}{of_risky}; the timeline \
+                 shows the rest). Not the robot's own motion.{capture}"
+            )
+        } else {
+            format!(
+                "The robot took over no risky situation in this run{}; the timeline shows \
+                 why.",
+                risky.map_or_else(String::new, |r| format!(
+                    " ({})",
+                    plural(r, "risky situation", "risky situations")
+                ))
+            )
+        },
     });
 
     // Grasp intention.
@@ -682,6 +693,11 @@ fn figure_rows(run: &Run<'_>) -> Vec<FigureRow> {
         });
     }
     rows
+}
+
+/// `n` and the noun in the number it needs: `1 stop`, `2 stops`.
+fn plural(n: u64, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
 }
 
 /// "n/a", for a figure the run did not measure.
@@ -971,11 +987,16 @@ fn render_timeline(page: &mut String, run: &Run<'_>, events: &EventLog) {
         push(
             page,
             format_args!(
-                "<p>{risky} risky situations: {responses} taken over by the robot, {} left to \
-                 the human. {} robot commands, {} stops ({} for stale input).</p>\n",
+                "<p>{}: {responses} taken over by the robot, {} left to the human. {}, {} \
+                 ({} for stale input).</p>\n",
+                plural(risky, "risky situation", "risky situations"),
                 risky.saturating_sub(responses),
-                counter("commands").unwrap_or(0),
-                counter("stops").unwrap_or(0),
+                plural(
+                    counter("commands").unwrap_or(0),
+                    "robot command",
+                    "robot commands"
+                ),
+                plural(counter("stops").unwrap_or(0), "stop", "stops"),
                 counter("stale_stops").unwrap_or(0),
             ),
         );
@@ -1127,9 +1148,14 @@ fn render_timeline(page: &mut String, run: &Run<'_>, events: &EventLog) {
         push(
             page,
             format_args!(
-                "<p class=\"note\">Not shown: {} robot commands outside a takeover, {} lines of \
-                 the log that were not events.</p>\n",
-                events.loose_commands, events.bad_lines
+                "<p class=\"note\">Not shown: {} outside a takeover; {} of the log not read as \
+                 events.</p>\n",
+                plural(
+                    events.loose_commands as u64,
+                    "robot command",
+                    "robot commands"
+                ),
+                plural(events.bad_lines as u64, "line", "lines")
             ),
         );
     }
@@ -1156,13 +1182,18 @@ fn render_trials(page: &mut String, run: &Run<'_>, trials: &[TrialOutcome]) {
     push(
         page,
         format_args!(
-            "<p>{} trials, {right} judged right ({}): {grasps} grasps and {} reaches without \
-             one (a reach). An intention counts when it is detected before the grasp + 0.5 s; \
-             the lead is how long before the hands closed it was detected. Passes of the \
-             scenario and trials are numbered from 1.</p>\n",
-            trials.len(),
+            "<p>{}, {right} judged right ({}): {} and {} (the hands approach a parcel and \
+             leave it). An intention counts when it is detected before the grasp + 0.5 s; the \
+             lead is how long before the hands closed it was detected. Passes of the scenario \
+             and trials are numbered from 1.</p>\n",
+            plural(trials.len() as u64, "trial", "trials"),
             escape(&percent(right as f64 / trials.len() as f64 * 100.0)),
-            trials.len() - grasps,
+            plural(grasps as u64, "grasp", "grasps"),
+            plural(
+                (trials.len() - grasps) as u64,
+                "reach without a grasp",
+                "reaches without a grasp"
+            ),
         ),
     );
     // Short tables side by side, so a session's forty trials fit one screen.
@@ -1779,6 +1810,7 @@ not json
         assert_eq!(marks, 7, "{html}");
         assert!(!html.contains("mark better") && !html.contains("mark worse"));
         assert!(html.contains("no takeover in this run"));
+        assert!(html.contains("The robot took over no risky situation in this run; the"));
         assert!(html.contains("The run ended with an error: camera &lt;gone&gt;"));
         assert!(html.contains("The run was interrupted"));
         assert!(html.contains("No grasp trials: the source has no ground truth"));
@@ -1822,10 +1854,11 @@ not json
         assert!(others.contains("input stale: robot stopped</td><td>no assessment since 46.20 s"));
         assert!(others.contains("input resumed"));
         assert!(others.contains("operator &lt;handling&gt; a parcel; OWAS category 3"));
-        assert!(html.contains("1 lines of the log that were not events"));
-        assert!(
-            html.contains("2 risky situations: 1 taken over by the robot, 1 left to the human")
-        );
+        assert!(html.contains("0 robot commands outside a takeover; 1 line of the log not read"));
+        assert!(html.contains(
+            "2 risky situations: 1 taken over by the robot, 1 left to the human. 6 robot \
+             commands, 2 stops (1 for stale input)."
+        ));
     }
 
     #[test]
@@ -1855,7 +1888,11 @@ not json
         ));
         assert!(trials.contains("<td>reach</td><td>none</td><td class=\"num\">\u{2014}</td>"));
         assert!(trials.contains("<span class=\"wrong\">missed</span>"));
-        assert!(html.contains("3 trials, 2 judged right (66.7 %)"));
+        assert!(
+            html.contains(
+                "3 trials, 2 judged right (66.7 %): 2 grasps and 1 reach without a grasp"
+            )
+        );
 
         // OWAS: truth 4 measured 4 twice; truth 1 measured 1 once and unknown once.
         let owas = &html[html.find("id=\"owas-confusion\"").unwrap()..];
