@@ -18,7 +18,6 @@ use crate::config::{
 };
 use crate::control::Control;
 use crate::error::Result;
-use crate::observation::Perception;
 use crate::perceiver::SimulatedPerception;
 use crate::robot::sim::SimRobot;
 use crate::runtime::{Outcome, RunSetup, run};
@@ -34,10 +33,74 @@ pub const DEFAULT_HOME_M: [f64; 3] = [1.5, 1.5, 1.0];
 /// scenario, metres.
 pub const DEFAULT_CONTAINER_M: [f64; 3] = [2.0, 0.0, 0.8];
 
+/// The simulated workcell a configuration describes, with its simulated perception, its
+/// ground truth and the run setup (robot home and container from the scenario unless
+/// configured): what [`run`] needs besides a robot. For running the simulation with a robot
+/// of one's own.
+#[derive(Debug)]
+pub struct Simulation {
+    /// The frame source.
+    pub workcell: Workcell,
+    /// The workcell's simulated perception.
+    pub perception: SimulatedPerception,
+    /// The workcell's ground truth.
+    pub truth: TruthFeed,
+    /// The rest of what [`run`] takes.
+    pub setup: RunSetup,
+}
+
+impl Simulation {
+    /// The simulation of `config` (`source.kind = "sim"`, else an error naming the kind).
+    pub fn new(config: &ValidConfig) -> Result<Self> {
+        let SourceConfig::Sim(sim) = &config.source else {
+            return Err(crate::error::Error::Config {
+                name: "source.kind".into(),
+                message: format!(
+                    "'{}': a simulation needs the simulated workcell ('sim')",
+                    config.source.kind()
+                ),
+            });
+        };
+        let (mut workcell, scenario) = workcell(sim)?;
+        let perception = workcell.perception();
+        let truth = workcell.ground_truth();
+        let r = robot(config, scenario.robot.home_m, scenario.robot.container_m);
+        Ok(Self {
+            workcell,
+            perception,
+            truth,
+            setup: RunSetup {
+                config: config.clone(),
+                seed: Some(sim.seed),
+                layout: sim.layout,
+                home_m: r.home_m,
+                container_m: r.container_m,
+                weight_limit_kg: r.weight_limit_kg,
+            },
+        })
+    }
+
+    /// Runs it with `robot`.
+    pub fn run<R: crate::robot::Robot + 'static>(
+        self,
+        robot: R,
+        control: Arc<Control>,
+    ) -> Result<Outcome> {
+        run(
+            self.workcell,
+            self.perception,
+            robot,
+            Some(self.truth),
+            self.setup,
+            control,
+        )
+    }
+}
+
 /// Runs what `config` describes.
 pub fn run_configured(config: &ValidConfig, control: Arc<Control>) -> Result<Outcome> {
     match &config.source {
-        SourceConfig::Sim(sim) => run_sim(config, sim, control),
+        SourceConfig::Sim(_) => run_sim(config, control),
         SourceConfig::Recording(rec) => run_recording(config, rec, control),
     }
 }
@@ -68,9 +131,8 @@ fn recording(rec: &RecordingSourceConfig) -> Result<RecordingSource> {
     Ok(source)
 }
 
-/// The configured robot, with the home and container positions the tree uses.
-struct RobotChoice {
-    robot: SimRobot,
+/// Where the configured robot's home and container are and the tree's weight limit.
+struct RobotPlaces {
     home_m: [f64; 3],
     container_m: [f64; 3],
     weight_limit_kg: f64,
@@ -80,60 +142,29 @@ fn robot(
     config: &ValidConfig,
     default_home_m: [f64; 3],
     default_container_m: [f64; 3],
-) -> Result<RobotChoice> {
-    let RobotConfig::Sim(sim) = &config.robot;
-    let home_m = sim.home_m.unwrap_or(default_home_m);
-    Ok(RobotChoice {
-        robot: SimRobot::new(home_m, sim.limits)?,
-        home_m,
-        container_m: sim.container_m.unwrap_or(default_container_m),
+) -> RobotPlaces {
+    RobotPlaces {
+        home_m: config.robot.home_m().unwrap_or(default_home_m),
+        container_m: config.robot.container_m().unwrap_or(default_container_m),
         weight_limit_kg: config
             .decision
             .weight_limit_kg
             .unwrap_or(config.robot.payload_kg()),
-    })
+    }
 }
 
-fn launch<S, P>(
-    config: &ValidConfig,
-    source: S,
-    perception: P,
-    truth: Option<TruthFeed>,
-    (seed, layout): (Option<u64>, hrc_owas::Layout),
-    r: RobotChoice,
-    control: Arc<Control>,
-) -> Result<Outcome>
-where
-    S: crate::frame::FrameSource + 'static,
-    P: Perception + 'static,
-{
-    let setup = RunSetup {
-        config: config.clone(),
-        seed,
-        layout,
-        home_m: r.home_m,
-        container_m: r.container_m,
-        weight_limit_kg: r.weight_limit_kg,
-    };
-    run(source, perception, r.robot, truth, setup, control)
+/// The configured robot driver at `home_m`.
+fn robot_driver(config: &ValidConfig, home_m: [f64; 3]) -> Result<SimRobot> {
+    let RobotConfig::Sim(sim) = &config.robot;
+    SimRobot::new(home_m, sim.limits)
 }
 
 /// The simulated workcell with its simulated perception and ground truth, and the simulated
 /// robot (home and container from the scenario unless configured).
-fn run_sim(config: &ValidConfig, sim: &SimSourceConfig, control: Arc<Control>) -> Result<Outcome> {
-    let (mut cell, scenario) = workcell(sim)?;
-    let perception: SimulatedPerception = cell.perception();
-    let truth = cell.ground_truth();
-    let r = robot(config, scenario.robot.home_m, scenario.robot.container_m)?;
-    launch(
-        config,
-        cell,
-        perception,
-        Some(truth),
-        (Some(sim.seed), sim.layout),
-        r,
-        control,
-    )
+fn run_sim(config: &ValidConfig, control: Arc<Control>) -> Result<Outcome> {
+    let sim = Simulation::new(config)?;
+    let robot = robot_driver(config, sim.setup.home_m)?;
+    sim.run(robot, control)
 }
 
 /// The recording with the ONNX models and the simulated robot (home `robot.home_m`, else
@@ -148,16 +179,17 @@ fn run_recording(
 ) -> Result<Outcome> {
     let source = recording(rec)?;
     let perception = crate::perceiver::ModelPerception::load(&rec.models)?;
-    let r = robot(config, DEFAULT_HOME_M, DEFAULT_CONTAINER_M)?;
-    launch(
-        config,
-        source,
-        perception,
-        None,
-        (None, hrc_owas::Layout::Coco17),
-        r,
-        control,
-    )
+    let r = robot(config, DEFAULT_HOME_M, DEFAULT_CONTAINER_M);
+    let setup = RunSetup {
+        config: config.clone(),
+        seed: None,
+        layout: hrc_owas::Layout::Coco17,
+        home_m: r.home_m,
+        container_m: r.container_m,
+        weight_limit_kg: r.weight_limit_kg,
+    };
+    let robot = robot_driver(config, r.home_m)?;
+    run(source, perception, robot, None, setup, control)
 }
 
 #[cfg(not(feature = "onnx"))]

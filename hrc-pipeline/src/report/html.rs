@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use serde_json::Value;
 
 use super::PlotData;
-use super::plots::PlotFile;
+use super::PlotFile;
 use crate::metrics::TrialOutcome;
 use crate::{Error, Result};
 
@@ -1583,6 +1583,7 @@ fn escape(text: &str) -> String {
 #[allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 mod tests {
     use super::*;
+    #[cfg(feature = "report")]
     use crate::report::plots::write_plots;
     use crate::report::{OwasSample, PlotData};
     use serde_json::json;
@@ -1687,6 +1688,7 @@ not json
         }
     }
 
+    #[cfg(feature = "report")]
     #[test]
     fn writes_page_in_order_with_plots_and_escaped_text() {
         let tmp = TempDir::new("page");

@@ -2,6 +2,8 @@
 //! `report.html`.
 
 pub mod html;
+#[cfg(feature = "report")]
+#[cfg_attr(docsrs, doc(cfg(feature = "report")))]
 pub mod plots;
 
 #[cfg(test)]
@@ -38,7 +40,20 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 
-/// Writes `summary.json`, the plots and `report.html` into `dir` (`events.jsonl` is written
+/// One plot written by `plots::write_plots`: its file stem, its title and its two files.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PlotFile {
+    /// The file stem, e.g. `owas_trend` (the files are `STEM.png` and `STEM.svg`).
+    pub stem: &'static str,
+    /// The plot's title as drawn on it (includes [`PlotData::title`]).
+    pub title: String,
+    /// The PNG file.
+    pub png: PathBuf,
+    /// The SVG file.
+    pub svg: PathBuf,
+}
+
+/// Writes `summary.json`, the plots (feature `report`) and `report.html` into `dir` (`events.jsonl` is written
 /// during the run); returns the files.
 pub fn write<S: serde::Serialize>(
     dir: &Path,
@@ -55,7 +70,10 @@ pub fn write<S: serde::Serialize>(
         source: e,
     })?;
     std::fs::write(&path, text + "\n").map_err(|e| Error::io(&path, e))?;
+    #[cfg(feature = "report")]
     let plots = plots::write_plots(dir, data)?;
+    #[cfg(not(feature = "report"))]
+    let plots: Vec<PlotFile> = Vec::new();
     let html = html::write_html(dir, &value, data, &plots)?;
     let mut files = vec![path, dir.join("events.jsonl")];
     for p in &plots {

@@ -13,7 +13,7 @@
 //! is needed and nothing is loaded at run time.
 
 use std::ops::Range;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 use plotters::backend::{BitMapBackend, RGBPixel, SVGBackend};
@@ -23,7 +23,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::{OwasSample, PlotData};
+use super::{OwasSample, PlotData, PlotFile};
 use crate::{Error, Result};
 
 /// Image width, pixels.
@@ -43,19 +43,6 @@ const TRUTH: RGBColor = RGBColor(255, 127, 14);
 const SMOOTHED: RGBColor = RGBColor(214, 39, 40);
 const MEAN: RGBColor = RGBColor(255, 127, 14);
 const P99: RGBColor = RGBColor(110, 110, 110);
-
-/// One plot written by [`write_plots`]: its file stem, its title and its two files.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct PlotFile {
-    /// The file stem, e.g. `owas_trend` (the files are `STEM.png` and `STEM.svg`).
-    pub stem: &'static str,
-    /// The plot's title as drawn on it (includes [`PlotData::title`]).
-    pub title: String,
-    /// The PNG file.
-    pub png: PathBuf,
-    /// The SVG file.
-    pub svg: PathBuf,
-}
 
 /// The plots, in the order [`write_plots`] writes them.
 #[derive(Debug, Clone, Copy)]
