@@ -1,6 +1,7 @@
 //! A frame source and a perception of one's own, through the pipeline's seams
 //! (`FrameSource`, `Perception`): a 30 Hz "camera" without images and a perception that
-//! reports an operator who stoops for 6 s every 12 s. The pipeline tracks, scores OWAS,
+//! reports an operator who squats with a bent, twisted back for 6 s every 12 s (OWAS
+//! category 4) and stands between. The pipeline tracks, scores OWAS,
 //! runs the tree and drives the simulated robot; without a parcel the tree leaves every risky
 //! posture to the human, and the run has no ground truth.
 //!
@@ -27,8 +28,13 @@ use hrc_pipeline::volumetric::Intrinsics;
 const RATE_HZ: f64 = 30.0;
 /// The operator's cycle: stooped for the first half of it, seconds.
 const CYCLE_S: f64 = 12.0;
-/// Trunk flexion while stooped (above 60 degrees: OWAS back code 2).
-const STOOP_RAD: f64 = 1.2;
+/// Trunk flexion while bent (OWAS counts the back bent above 20 degrees).
+const BEND_RAD: f64 = 0.9;
+/// Trunk twist while bent (OWAS counts it twisted above 20 degrees).
+const TWIST_RAD: f64 = 0.6;
+/// Thigh flexion and knee flexion of the squat (both legs bent: OWAS legs code 4).
+const SQUAT_HIP_RAD: f64 = 1.2;
+const SQUAT_KNEE_RAD: f64 = 1.6;
 
 /// Frames at `RATE_HZ` for `seconds`, without images.
 struct Metronome {
@@ -67,20 +73,31 @@ impl FrameSource for Metronome {
     }
 }
 
-/// An operator who stoops and straightens, seen perfectly (confidence 1).
-struct Stooper;
+/// An operator who squats, bent and twisted, then stands, seen perfectly (confidence 1).
+struct Squatter;
 
-impl Perception for Stooper {
+impl Perception for Squatter {
     fn name(&self) -> String {
-        "stooper".into()
+        "squatter".into()
     }
 
     fn perceive(&mut self, frame: &Frame) -> hrc_pipeline::Result<Observation> {
-        let stooped = frame.timestamp_s % CYCLE_S < CYCLE_S / 2.0;
-        let posture = SynthPosture {
+        let standing = SynthPosture {
             position_m: [0.0, 1.0],
-            trunk_flexion_rad: if stooped { STOOP_RAD } else { 0.0 },
             ..SynthPosture::standing()
+        };
+        let posture = if frame.timestamp_s % CYCLE_S < CYCLE_S / 2.0 {
+            SynthPosture {
+                trunk_flexion_rad: BEND_RAD,
+                trunk_twist_rad: TWIST_RAD,
+                left_hip_flexion_rad: SQUAT_HIP_RAD,
+                right_hip_flexion_rad: SQUAT_HIP_RAD,
+                left_knee_flexion_rad: SQUAT_KNEE_RAD,
+                right_knee_flexion_rad: SQUAT_KNEE_RAD,
+                ..standing
+            }
+        } else {
+            standing
         };
         Ok(Observation {
             skeleton: Some(posture.keypoints(Layout::Coco17)),
@@ -118,7 +135,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let robot = SimRobot::new(home_m, limits)?;
     let outcome = run(
         source,
-        Stooper,
+        Squatter,
         robot,
         None,
         setup,

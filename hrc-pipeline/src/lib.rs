@@ -1,4 +1,8 @@
 #![doc = include_str!("../README.md")]
+//! ## Features
+#![doc = document_features::document_features!()]
+#![cfg_attr(docsrs, feature(doc_cfg))]
+#![deny(missing_docs)]
 
 pub use hrc_bt as bt;
 pub use hrc_owas as owas;
@@ -16,6 +20,7 @@ pub mod metrics;
 pub mod observation;
 pub mod perceiver;
 pub mod queue;
+pub mod recorder;
 pub mod report;
 pub mod robot;
 pub mod runtime;

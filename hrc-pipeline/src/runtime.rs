@@ -32,10 +32,10 @@ use crate::frame::{Clock, Frame, FrameSource};
 use crate::metrics::{RunFacts, Summary, TrialOutcome};
 use crate::observation::Perception;
 use crate::queue::{Pushed, QueueStats, Receiver, RecvError, Sender, queue};
+use crate::recorder::Recorder;
 use crate::report::PlotData;
 use crate::robot::{Robot, RobotThread};
 use crate::stages::decision::{Decider, DecisionStage};
-use crate::stages::recorder::Recorder;
 use crate::stages::{
     ActionStage, FrameIndexed, GraspStage, OwasStage, PerceptionStage, Stage, TrackingStage,
     VolumetricStage,

@@ -26,7 +26,6 @@ pub mod decision;
 mod grasp;
 mod owas;
 mod perceive;
-pub mod recorder;
 mod skeleton;
 mod tracking;
 mod volumetric;

@@ -15,12 +15,12 @@ use std::thread;
 use hrc_owas::RiskSignal;
 use serde_json::json;
 
-use super::Stage;
-use super::decision::{Decided, FrameDecision, RiskAnswer, Ticked};
 use crate::control::Control;
 use crate::error::{Error, Result};
 use crate::metrics::{DecisionStats, Metrics};
 use crate::robot::RobotCommand;
+use crate::stages::Stage;
+use crate::stages::decision::{Decided, FrameDecision, LeftReason, RiskAnswer, Ticked};
 use crate::truth::TruthFeed;
 
 /// Writes events as JSON lines from a thread of its own.
@@ -236,10 +236,10 @@ impl Recorder {
             Some(RiskAnswer::LeftToHuman(why)) => {
                 self.stats.risky_situations += 1;
                 let counter = match why {
-                    super::decision::LeftReason::RobotBusy => &mut self.stats.left_robot_busy,
-                    super::decision::LeftReason::OperatorBusy => &mut self.stats.left_human_busy,
-                    super::decision::LeftReason::Weight => &mut self.stats.left_weight,
-                    super::decision::LeftReason::Other => &mut self.stats.left_other,
+                    LeftReason::RobotBusy => &mut self.stats.left_robot_busy,
+                    LeftReason::OperatorBusy => &mut self.stats.left_human_busy,
+                    LeftReason::Weight => &mut self.stats.left_weight,
+                    LeftReason::Other => &mut self.stats.left_other,
                 };
                 *counter += 1;
                 self.events
