@@ -410,7 +410,7 @@ where
         if D * D * E < kernel::MIN_MULADDS {
             p -= pxz * kt;
         } else {
-            kernel::sub_product(p.as_mut_slice(), pxz.as_slice(), kt.as_slice(), D, E, D);
+            kernel::sub_product::<D>(p.as_mut_slice(), pxz.as_slice(), kt.as_slice(), E, D);
         }
         if let Some(index) = first_non_finite(x.as_slice().iter().chain(p.as_slice().iter())) {
             return Err(Error::NonFinite {
@@ -575,11 +575,10 @@ impl<const K: usize> Residuals<K> {
     #[inline]
     fn covariance_with<const C: usize>(&self, other: &Residuals<C>) -> SMatrix<f64, K, C> {
         let mut m = SMatrix::<f64, K, C>::zeros();
-        kernel::product(
+        kernel::product::<K>(
             m.as_mut_slice(),
             &self.weighted_columns,
             &other.rows,
-            K,
             self.count.min(other.count),
             C,
         );
@@ -588,15 +587,21 @@ impl<const K: usize> Residuals<K> {
 }
 
 /// The transposed gain `K^T = S^-1 Pxz^T`, from `S = L L^T` by two triangular solves with
-/// all of `Pxz^T`'s columns at once. A matrix `S` that is not numerically SPD falls back to
-/// its inverse.
+/// all of `Pxz^T`'s columns at once (nalgebra's for small sizes, [`kernel`]'s by columns of
+/// `Pxz` above). A matrix `S` that is not numerically SPD falls back to its inverse.
 fn solve_gain_transposed<const D: usize, const E: usize>(
     s: &SMatrix<f64, E, E>,
     pxz: &SMatrix<f64, D, E>,
 ) -> Option<SMatrix<f64, E, D>> {
     let mut kt = pxz.transpose();
     match s.cholesky() {
-        Some(chol) => chol.solve_mut(&mut kt),
+        Some(chol) if D * E * E < kernel::MIN_MULADDS => chol.solve_mut(&mut kt),
+        Some(chol) => {
+            // K = Pxz S^-1 by columns of Pxz (contiguous), then transposed.
+            let mut k = *pxz;
+            kernel::solve_right_cholesky::<D>(k.as_mut_slice(), chol.l_dirty().as_slice(), E);
+            kt = k.transpose();
+        }
         None => kt = s.try_inverse()? * kt,
     }
     Some(kt).filter(|k| k.as_slice().iter().all(|v| v.is_finite()))
