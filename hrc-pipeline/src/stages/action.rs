@@ -5,7 +5,8 @@ use std::sync::Arc;
 use hrc_owas::Layout;
 use hrc_perception::skeleton_action::{SkeletonAction, SkeletonActionRecognizer};
 
-use super::{Perceived, Recognised, Stage};
+use super::perceive::Perceived;
+use super::stage::{FrameIndexed, Stage};
 use crate::error::Result;
 use crate::observation::Observation;
 
@@ -62,5 +63,20 @@ impl Stage for ActionStage {
             index: p.index,
             action,
         }))
+    }
+}
+
+/// The action stage's message.
+#[derive(Debug, Clone, Copy)]
+pub struct Recognised {
+    /// Frame index.
+    pub index: u64,
+    /// The recognised action.
+    pub action: Option<SkeletonAction>,
+}
+
+impl FrameIndexed for Recognised {
+    fn frame_index(&self) -> u64 {
+        self.index
     }
 }

@@ -17,12 +17,14 @@ use hrc_bt::{EntryId, Status, Tree, Value};
 use hrc_perception::skeleton_action::SkeletonAction;
 use hrc_ukf::tracker::BodyEstimate;
 
-use super::{Assessed, Recognised, Stage};
+use super::action::Recognised;
+use super::grasp::GraspOutput;
+use super::owas::{Assessed, OwasOutput};
+use super::stage::Stage;
 use crate::config::{DecisionConfig, RunMode, TreeChoice};
 use crate::error::{Error, Result};
 use crate::frame::Clock;
 use crate::robot::{Robot, RobotCommand, RobotState};
-use crate::stages::{GraspOutput, OwasOutput};
 
 /// Everything the tree's inputs are made from, for one assessed frame.
 #[derive(Debug, Clone, PartialEq)]

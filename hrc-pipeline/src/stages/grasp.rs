@@ -5,7 +5,12 @@ use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vect
 
 use hrc_ukf::tracker::{BODIES, BodyEstimate};
 
-use super::{Grasped, Measured, MeasuredParcel, Stage, Tracked, dist, dist_xy};
+use std::sync::Arc;
+
+use super::perceive::Perceived;
+use super::stage::{Stage, dist, dist_xy};
+use super::tracking::Tracked;
+use super::volumetric::{Measured, MeasuredParcel, VolumetricOutput};
 use crate::config::GraspConfig;
 use crate::error::Result;
 
@@ -176,4 +181,17 @@ impl Stage for GraspStage {
             volumetric: measured.volumetric,
         }))
     }
+}
+
+/// The grasp stage's message: tracking and volumetric joined, and the grasp intention.
+#[derive(Debug)]
+pub struct Grasped {
+    /// The frame.
+    pub perceived: Arc<Perceived>,
+    /// Tracked parcel, left hand, right hand.
+    pub bodies: [Option<BodyEstimate>; 3],
+    /// The grasp intention.
+    pub grasp: GraspOutput,
+    /// The volumetric stage's result.
+    pub volumetric: VolumetricOutput,
 }

@@ -2,7 +2,8 @@
 
 use hrc_owas::{Keypoint, Layout, Load, RiskSignal, Skeleton, StreamingClassifier};
 
-use super::{Assessed, Grasped, Stage};
+use super::grasp::Grasped;
+use super::stage::{FrameIndexed, Stage};
 use crate::config::{FatigueConfig, FatigueRule};
 use crate::error::{Error, Result};
 use crate::frame::Clock;
@@ -145,5 +146,22 @@ impl Stage for OwasStage {
             owas,
             done_ns,
         }))
+    }
+}
+
+/// The OWAS stage's message.
+#[derive(Debug)]
+pub struct Assessed {
+    /// Everything before it.
+    pub grasped: Grasped,
+    /// The OWAS result.
+    pub owas: OwasOutput,
+    /// When the OWAS result was ready, nanoseconds on the run's clock.
+    pub done_ns: u64,
+}
+
+impl FrameIndexed for Assessed {
+    fn frame_index(&self) -> u64 {
+        self.grasped.perceived.index
     }
 }

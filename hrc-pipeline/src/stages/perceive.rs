@@ -3,11 +3,15 @@
 
 use std::sync::Arc;
 
-use super::{Perceived, Stage};
+use super::skeleton::JointGapFiller;
+use super::stage::{FrameIndexed, Stage};
 use crate::error::Result;
+use crate::frame::DepthFrame;
 use crate::frame::Frame;
+use crate::observation::Observation;
 use crate::observation::Perception;
-use crate::stages::JointGapFiller;
+use hrc_volumetric::Intrinsics;
+use nalgebra::Isometry3;
 
 /// Runs a [`Perception`] and fills short skeleton gaps.
 #[derive(Debug)]
@@ -51,5 +55,30 @@ impl<P: Perception + 'static> Stage for PerceptionStage<P> {
             intrinsics: frame.intrinsics,
             world_from_camera: frame.world_from_camera,
         })))
+    }
+}
+
+/// A perceived frame, shared by the stages behind perception.
+#[derive(Debug)]
+pub struct Perceived {
+    /// Frame index.
+    pub index: u64,
+    /// Capture time, nanoseconds on the run's clock.
+    pub capture_ns: u64,
+    /// Sensor time, seconds.
+    pub timestamp_s: f64,
+    /// What perception saw (skeleton gaps filled).
+    pub observation: Observation,
+    /// The aligned depth image.
+    pub depth: Option<Arc<DepthFrame>>,
+    /// The colour stream's intrinsics.
+    pub intrinsics: Intrinsics,
+    /// World from camera.
+    pub world_from_camera: Isometry3<f64>,
+}
+
+impl FrameIndexed for Arc<Perceived> {
+    fn frame_index(&self) -> u64 {
+        self.index
     }
 }

@@ -5,7 +5,8 @@ use std::sync::Arc;
 
 use hrc_ukf::tracker::{BODIES, BodyEstimate, BodyPose, Tracker, TrackerModel};
 
-use super::{Perceived, Stage, Tracked, dist};
+use super::perceive::Perceived;
+use super::stage::{FrameIndexed, Stage, dist};
 use crate::config::{TrackingConfig, TrackingModel};
 use crate::error::{Error, Result};
 use crate::observation::Observation;
@@ -129,5 +130,20 @@ impl Stage for TrackingStage {
     fn handle(&mut self, perceived: Arc<Perceived>) -> Result<Option<Tracked>> {
         let bodies = self.step(perceived.timestamp_s, &perceived.observation)?;
         Ok(Some(Tracked { perceived, bodies }))
+    }
+}
+
+/// The tracking stage's message.
+#[derive(Debug)]
+pub struct Tracked {
+    /// The frame.
+    pub perceived: Arc<Perceived>,
+    /// Tracked parcel, left hand, right hand.
+    pub bodies: [Option<BodyEstimate>; 3],
+}
+
+impl FrameIndexed for Tracked {
+    fn frame_index(&self) -> u64 {
+        self.perceived.index
     }
 }

@@ -7,7 +7,8 @@ use nalgebra::{Isometry3, Point3};
 
 use hrc_volumetric::{DepthImage, Estimate, Estimator, Intrinsics, Mask, Region};
 
-use super::{Measured, Perceived, Stage, dist_xy};
+use super::perceive::Perceived;
+use super::stage::{FrameIndexed, Stage, dist_xy};
 use crate::config::{VolumetricConfig, VolumetricMode};
 use crate::error::Result;
 use crate::frame::DepthFrame;
@@ -291,5 +292,20 @@ impl Stage for VolumetricStage {
             index: p.index,
             volumetric,
         }))
+    }
+}
+
+/// The volumetric stage's message.
+#[derive(Debug)]
+pub struct Measured {
+    /// Frame index.
+    pub index: u64,
+    /// What it measured.
+    pub volumetric: VolumetricOutput,
+}
+
+impl FrameIndexed for Measured {
+    fn frame_index(&self) -> u64 {
+        self.index
     }
 }
