@@ -15,8 +15,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use super::PlotData;
-use super::PlotFile;
+use super::data::{PlotData, PlotFile};
 use crate::metrics::TrialOutcome;
 use crate::{Error, Result};
 

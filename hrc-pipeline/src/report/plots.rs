@@ -23,7 +23,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::{OwasSample, PlotData, PlotFile};
+use super::data::{OwasSample, PlotData, PlotFile};
 use crate::{Error, Result};
 
 /// Image width, pixels.

@@ -7,7 +7,10 @@ use rand::RngExt;
 
 use hrc_volumetric::{BoxSpec, DepthNoise, Scene};
 
-use super::*;
+use hrc_volumetric::Camera;
+use rand_pcg::Pcg64Mcg;
+
+use super::timeline::Timeline;
 use crate::error::Result;
 use crate::frame::DepthFrame;
 use crate::observation::InstanceMask;
@@ -23,11 +26,36 @@ pub(super) struct Rendered {
 /// The depth image and the masks of the parcels in it.
 pub(super) type DepthAndMasks = (Arc<DepthFrame>, Vec<(usize, Arc<InstanceMask>)>);
 
-impl Workcell {
-    /// Renders the resting parcels if their set changed.
-    pub(super) fn depth_for(&mut self, t_s: f64) -> Result<DepthAndMasks> {
-        let resting: Vec<usize> = (0..self.instances.len())
-            .filter(|&id| matches!(self.parcel_pose(id, t_s), Some((_, false))))
+/// The current rendering, the empty floor's (rendered once) and the number of renderings.
+#[derive(Debug, Default)]
+pub(super) struct DepthCache {
+    rendered: Option<Rendered>,
+    empty: Option<Arc<DepthFrame>>,
+    pub(super) renders: u64,
+}
+
+/// What a rendering depends on besides the time.
+pub(super) struct DepthScene<'a> {
+    /// The parcels.
+    pub(super) timeline: &'a Timeline,
+    /// The camera.
+    pub(super) camera: Camera,
+    /// The run's seed (the renderer's noise is seeded from it and the rendering count).
+    pub(super) seed: u64,
+    /// Probability of flipping a mask pixel at the parcel's edge.
+    pub(super) mask_edge_flip: f64,
+}
+
+impl DepthCache {
+    /// Renders the resting parcels at `t_s` if their set changed.
+    pub(super) fn depth_for(
+        &mut self,
+        t_s: f64,
+        s: &DepthScene<'_>,
+        rng: &mut Pcg64Mcg,
+    ) -> Result<DepthAndMasks> {
+        let resting: Vec<usize> = (0..s.timeline.instances.len())
+            .filter(|&id| matches!(s.timeline.parcel_pose(id, t_s), Some((_, false))))
             .collect();
         if let Some(r) = &self.rendered
             && r.resting == resting
@@ -53,7 +81,7 @@ impl Workcell {
         }
         let boxes = resting
             .iter()
-            .filter_map(|&id| self.instances.get(id))
+            .filter_map(|&id| s.timeline.instances.get(id))
             .map(|inst| BoxSpec {
                 size_m: inst.truth.size_m,
                 world_from_box: inst.rest,
@@ -61,18 +89,18 @@ impl Workcell {
             .collect();
         self.renders += 1;
         let scene = Scene {
-            camera: self.camera,
+            camera: s.camera,
             boxes,
             noise: DepthNoise::d435(),
             depth_scale_m: 0.001,
-            seed: self
+            seed: s
                 .seed
                 .wrapping_mul(0x9E37_79B9_7F4A_7C15)
                 .wrapping_add(self.renders),
         };
         let r = scene.render()?;
         let (w, h) = (r.width, r.height);
-        let flip = self.scenario.operator.mask_edge_flip;
+        let flip = s.mask_edge_flip;
         let mut masks = Vec::with_capacity(r.masks.len());
         for m in &r.masks {
             let mut data = m.clone();
@@ -86,7 +114,7 @@ impl Workcell {
                         .iter()
                         .any(|&j| m.get(j).copied().unwrap_or(0) != c);
                     if edge
-                        && self.rng.random::<f64>() < flip
+                        && rng.random::<f64>() < flip
                         && let Some(d) = data.get_mut(i)
                     {
                         *d = 255 - c;

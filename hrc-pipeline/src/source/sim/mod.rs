@@ -32,7 +32,7 @@ use hrc_volumetric::Intrinsics;
 
 use crate::error::{Error, Result};
 use crate::feed::{self, FeedSender};
-use crate::frame::{Clock, DepthFrame, Frame, FrameSource};
+use crate::frame::{Clock, Frame, FrameSource};
 use crate::observation::{Observation, ParcelDetection};
 use crate::perceiver::SimulatedPerception;
 use crate::truth::{ParcelTruth, Trial, Truth, TruthFeed};
@@ -43,14 +43,12 @@ mod operator;
 pub mod scenario;
 mod timeline;
 
-use depth::Rendered;
-use noise::*;
+use depth::{DepthCache, DepthScene};
+use noise::{box_of, noisy_pose, normal, tracked};
 use operator::truth_code;
-use scenario::{FaultSpec, LiftStyle, ParcelSpec, Scenario, TaskSpec};
-use timeline::{Instance, Segment};
-
-/// The logistics factor the simulation's volumetric weights use, cm^3 per kg.
-pub const VOLUMETRIC_FACTOR_CM3_PER_KG: f64 = 6000.0;
+use scenario::{FaultSpec, Scenario};
+use timeline::Timeline;
+pub use timeline::VOLUMETRIC_FACTOR_CM3_PER_KG;
 
 /// The simulated workcell; a [`FrameSource`].
 #[derive(Debug)]
@@ -60,19 +58,14 @@ pub struct Workcell {
     layout: Layout,
     intrinsics: Intrinsics,
     camera: Camera,
-    segments: Vec<Segment>,
-    instances: Vec<Instance>,
-    trials: Vec<Trial>,
-    duration_s: f64,
+    timeline: Timeline,
     thresholds: PostureThresholds,
     rng: Pcg64Mcg,
     frame: u64,
     /// The end of the run (defaults to the timeline's end).
     stop_s: f64,
-    /// The current rendering and the empty floor's (rendered once).
-    rendered: Option<Rendered>,
-    empty: Option<Arc<DepthFrame>>,
-    renders: u64,
+    /// The depth renderings.
+    depth: DepthCache,
     /// Where the simulated perception's observations go, once it is made.
     observations: Option<FeedSender<Observation>>,
     /// Where the ground truth goes, once a recorder asks for it.
@@ -109,23 +102,17 @@ impl Workcell {
             layout,
             intrinsics,
             camera,
-            segments: Vec::new(),
-            instances: Vec::new(),
-            trials: Vec::new(),
-            duration_s: 0.0,
+            timeline: Timeline::build(&scenario, dims)?,
             thresholds: PostureThresholds::default(),
             rng: Pcg64Mcg::seed_from_u64(seed),
             frame: 0,
             stop_s: 0.0,
-            rendered: None,
-            empty: None,
-            renders: 0,
+            depth: DepthCache::default(),
             observations: None,
             truths: None,
             scenario,
         };
-        w.build_timeline(dims)?;
-        w.stop_s = w.duration_s;
+        w.stop_s = w.timeline.duration_s;
         Ok(w)
     }
 
@@ -148,7 +135,7 @@ impl Workcell {
 
     /// Length of one pass of the timeline, seconds.
     pub fn timeline_s(&self) -> f64 {
-        self.duration_s
+        self.timeline.duration_s
     }
 
     /// Scenario time at which the run ends, seconds.
@@ -158,12 +145,16 @@ impl Workcell {
 
     /// The grasp trials of one pass of the timeline.
     pub fn trials(&self) -> &[Trial] {
-        &self.trials
+        &self.timeline.trials
     }
 
     /// The parcel instances of one pass of the timeline.
     pub fn parcels(&self) -> Vec<ParcelTruth> {
-        self.instances.iter().map(|i| i.truth.clone()).collect()
+        self.timeline
+            .instances
+            .iter()
+            .map(|i| i.truth.clone())
+            .collect()
     }
 
     /// The number of frames the run delivers (blacked-out frames excluded).
@@ -199,7 +190,7 @@ impl Workcell {
 
     /// Depth renderings made so far.
     pub fn renders(&self) -> u64 {
-        self.renders
+        self.depth.renders
     }
 }
 
@@ -207,17 +198,20 @@ impl Workcell {
     /// Builds frame `k` of the run.
     fn make(&mut self, t_run_s: f64, clock: &Clock) -> Result<Frame> {
         // The timeline wraps around when the run is longer than one pass.
-        let t_s = t_run_s % self.duration_s;
-        let seg = *self.segment_at(t_s).ok_or_else(|| Error::Scenario {
-            name: self.scenario.name.clone(),
-            message: "empty timeline".into(),
-        })?;
+        let t_s = t_run_s % self.timeline.duration_s;
+        let seg = *self
+            .timeline
+            .segment_at(t_s)
+            .ok_or_else(|| Error::Scenario {
+                name: self.scenario.name.clone(),
+                message: "empty timeline".into(),
+            })?;
         let pose = seg.pose_at(t_s);
         let holding = seg
             .holding
-            .filter(|&id| matches!(self.parcel_pose(id, t_s), Some((_, true))));
+            .filter(|&id| matches!(self.timeline.parcel_pose(id, t_s), Some((_, true))));
         let load_kg = holding
-            .and_then(|id| self.instances.get(id))
+            .and_then(|id| self.timeline.instances.get(id))
             .map_or(0.0, |i| i.truth.weight_kg);
         let load = Load::from_kg(load_kg)?;
         let coco = pose.keypoints(Layout::Coco17);
@@ -227,7 +221,7 @@ impl Workcell {
         } else {
             pose.keypoints(self.layout)
         };
-        let (bodies, rates) = self.bodies_at(t_s, &seg);
+        let (bodies, rates) = self.timeline.bodies_at(t_s, &seg);
 
         // Simulated perception.
         let op = self.scenario.operator;
@@ -243,8 +237,11 @@ impl Workcell {
                 }
                 let p = Point3::from(k.position_in_world_m);
                 let pc = cam.inverse_transform_point(&p);
-                let n = Vector3::new(self.normal(), self.normal(), 2.0 * self.normal())
-                    * op.joint_noise_m;
+                let n = Vector3::new(
+                    normal(&mut self.rng),
+                    normal(&mut self.rng),
+                    2.0 * normal(&mut self.rng),
+                ) * op.joint_noise_m;
                 let pw = cam * (pc + n);
                 out.push(Keypoint::with_confidence(pw.coords.into(), 0.9));
             }
@@ -255,21 +252,38 @@ impl Workcell {
             if let Some(b) = body
                 && self.rng.random::<f64>() >= op.hand_dropout
             {
-                *slot = Some(self.noisy_pose(b, *rate));
+                *slot = Some(noisy_pose(&mut self.rng, &op, b, *rate));
             }
         }
         let parcel = match bodies.first() {
-            Some(Some(b)) => Some(self.noisy_pose(b, rates[0])),
+            Some(Some(b)) => Some(noisy_pose(&mut self.rng, &op, b, rates[0])),
             _ => None,
         };
-        let (depth, masks) = self.depth_for(t_s)?;
+        let scene = DepthScene {
+            timeline: &self.timeline,
+            camera: self.camera,
+            seed: self.seed,
+            mask_edge_flip: op.mask_edge_flip,
+        };
+        let (depth, masks) = self.depth.depth_for(t_s, &scene, &mut self.rng)?;
         let mut parcels = Vec::new();
-        for id in 0..self.instances.len() {
-            let Some((iso, held)) = self.parcel_pose(id, t_s) else {
+        for id in 0..self.timeline.instances.len() {
+            let Some((iso, held)) = self.timeline.parcel_pose(id, t_s) else {
                 continue;
             };
-            let size = self.instances.get(id).map_or([0.0; 3], |i| i.truth.size_m);
-            let Some(xyxy) = self.box_of(&iso, size) else {
+            let size = self
+                .timeline
+                .instances
+                .get(id)
+                .map_or([0.0; 3], |i| i.truth.size_m);
+            let Some(xyxy) = box_of(
+                &mut self.rng,
+                &self.camera,
+                &self.intrinsics,
+                op.box_noise_px,
+                &iso,
+                size,
+            ) else {
                 continue;
             };
             let mask = masks

@@ -8,7 +8,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use hrc_owas::synth::{BodyDimensions, SynthPosture};
 use hrc_owas::{Arms, Back, Keypoint, Layout, Legs, Load, PostureCode, PostureThresholds};
 
-use super::*;
+use super::scenario::LiftStyle;
 
 /// The arms and legs of the basic postures.
 pub(super) fn neutral(dims: BodyDimensions) -> SynthPosture {

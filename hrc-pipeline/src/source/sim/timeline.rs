@@ -9,10 +9,38 @@ use hrc_owas::Layout;
 use hrc_owas::synth::{BodyDimensions, SynthPosture};
 use hrc_perception::skeleton_action::SkeletonAction;
 
-use super::operator::*;
-use super::*;
+use super::operator::{
+    bend_pose, carrying, ease, hand_pose, hands_frame, heading_towards, lerp_pose, neutral, solve,
+    with_arms, wrap, wrists,
+};
+use super::scenario::{LiftStyle, ParcelSpec, Scenario, TaskSpec};
 use crate::error::{Error, Result};
-use crate::truth::ParcelTruth;
+use crate::truth::{ParcelTruth, Trial};
+
+/// The logistics factor the simulation's volumetric weights use, cm^3 per kg.
+pub const VOLUMETRIC_FACTOR_CM3_PER_KG: f64 = 6000.0;
+
+/// The operator's timeline and the parcels of one pass of a scenario.
+#[derive(Debug, Clone)]
+pub(super) struct Timeline {
+    /// The phases, in time order.
+    pub(super) segments: Vec<Segment>,
+    /// The parcel instances.
+    pub(super) instances: Vec<Instance>,
+    /// The grasp trials.
+    pub(super) trials: Vec<Trial>,
+    /// Length of one pass, seconds.
+    pub(super) duration_s: f64,
+}
+
+/// Builds a [`Timeline`] from a scenario's tasks.
+struct Builder<'a> {
+    scenario: &'a Scenario,
+    segments: Vec<Segment>,
+    instances: Vec<Instance>,
+    trials: Vec<Trial>,
+    duration_s: f64,
+}
 
 /// The parcel of the current task, left hand, right hand: true poses and body-frame rates.
 pub(super) type Bodies = ([Option<Isometry3<f64>>; 3], [[f64; 3]; 3]);
@@ -78,20 +106,14 @@ impl Segment {
     }
 }
 
-impl Workcell {
-    pub(super) fn push(&mut self, seg: Segment) {
+impl Builder<'_> {
+    fn push(&mut self, seg: Segment) {
         self.duration_s = seg.end_s;
         self.segments.push(seg);
     }
 
     /// Walks the operator from `pose` to `to_m` (turning on the spot first), labelled as `seg`.
-    pub(super) fn walk_to(
-        &mut self,
-        t: &mut f64,
-        pose: &mut SynthPosture,
-        to_m: [f64; 2],
-        seg: Segment,
-    ) {
+    fn walk_to(&mut self, t: &mut f64, pose: &mut SynthPosture, to_m: [f64; 2], seg: Segment) {
         let Some(h) = heading_towards(pose.position_m, to_m) else {
             return;
         };
@@ -120,7 +142,7 @@ impl Workcell {
     /// and walks the operator to where, bent `(style, trunk twist)` with the wrists
     /// `above_top_m` over the parcel's top, it will be reached. Returns the parcel type, the
     /// instance, the trial number, the bent pose and the task's label.
-    pub(super) fn approach(
+    fn approach(
         &mut self,
         t: &mut f64,
         pose: &mut SynthPosture,
@@ -156,7 +178,7 @@ impl Workcell {
     }
 
     /// Appends a phase from `from` to `to` lasting `dt_s`, labelled as `tag`, and advances `t`.
-    pub(super) fn phase(
+    fn phase(
         &mut self,
         t: &mut f64,
         from: SynthPosture,
@@ -174,7 +196,7 @@ impl Workcell {
         *t += dt_s;
     }
 
-    pub(super) fn build_timeline(&mut self, dims: BodyDimensions) -> Result<()> {
+    fn build_timeline(&mut self, dims: BodyDimensions) -> Result<()> {
         let sc = self.scenario.clone();
         let mut t = 0.0;
         let mut pose = neutral(dims);
@@ -397,7 +419,7 @@ impl Workcell {
         Ok(())
     }
 
-    pub(super) fn parcel_spec(&self, name: &str) -> Result<ParcelSpec> {
+    fn parcel_spec(&self, name: &str) -> Result<ParcelSpec> {
         self.scenario
             .parcel(name)
             .cloned()
@@ -407,13 +429,7 @@ impl Workcell {
             })
     }
 
-    pub(super) fn spawn(
-        &mut self,
-        spec: &ParcelSpec,
-        at_m: [f64; 2],
-        yaw_deg: f64,
-        t_s: f64,
-    ) -> usize {
+    fn spawn(&mut self, spec: &ParcelSpec, at_m: [f64; 2], yaw_deg: f64, t_s: f64) -> usize {
         let [l, w, h] = spec.size_m;
         let volumetric = l * w * h * 1e6 / VOLUMETRIC_FACTOR_CM3_PER_KG;
         let id = self.instances.len();
@@ -436,6 +452,26 @@ impl Workcell {
             held: None,
         });
         id
+    }
+}
+
+impl Timeline {
+    /// The timeline of `scenario` for a figure of `dims`.
+    pub(super) fn build(scenario: &Scenario, dims: BodyDimensions) -> Result<Self> {
+        let mut b = Builder {
+            scenario,
+            segments: Vec::new(),
+            instances: Vec::new(),
+            trials: Vec::new(),
+            duration_s: 0.0,
+        };
+        b.build_timeline(dims)?;
+        Ok(Self {
+            segments: b.segments,
+            instances: b.instances,
+            trials: b.trials,
+            duration_s: b.duration_s,
+        })
     }
 
     pub(super) fn segment_at(&self, t_s: f64) -> Option<&Segment> {
