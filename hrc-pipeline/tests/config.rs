@@ -328,6 +328,22 @@ fn documented_recording_block_lists_a_recordings_keys() {
     assert_eq!(r.seconds, None);
 }
 
+/// docs/recording.md's configuration is one `hrc run` reads: a recording with its models.
+#[test]
+fn recording_md_configuration_parses() {
+    let doc = read("../docs/recording.md");
+    let start = doc.find("```toml\n").unwrap() + "```toml\n".len();
+    let block = &doc[start..start + doc[start..].find("```").unwrap()];
+    let c: Config = toml::from_str(block).unwrap();
+    let SourceConfig::Recording(r) = &c.source else {
+        panic!("{:?}", c.source)
+    };
+    assert_eq!(r.path, PathBuf::from("session"));
+    assert_eq!(r.models.pose, PathBuf::from("models/yolo11n-pose.onnx"));
+    assert!(r.models.segmentation.is_some() && r.models.slowonly.is_some());
+    assert_eq!(c.run.mode, RunMode::Fast);
+}
+
 #[test]
 fn documented_radians_are_the_stated_degrees() {
     let p = Config::default().owas.posture;
