@@ -30,6 +30,28 @@ pub enum Error {
         /// The error it reported.
         message: String,
     },
+    /// A perception model or step failed on a frame.
+    #[error("perception, frame {frame} (t = {timestamp_s} s): {what}")]
+    Perceive {
+        /// The frame's index.
+        frame: u64,
+        /// Its sensor time, seconds.
+        timestamp_s: f64,
+        /// The model or step.
+        what: String,
+        /// What `hrc-perception` reported.
+        source: Box<hrc_perception::Error>,
+    },
+    /// An image file of a recording could not be read or written.
+    #[error("{what} image {}", path.display())]
+    Image {
+        /// Which image (`colour frame 3 of recording DIR`, ...).
+        what: String,
+        /// The file.
+        path: PathBuf,
+        /// What the `image` crate reported.
+        source: Box<image::ImageError>,
+    },
     /// The robot driver reported an error.
     #[error("robot: {0}")]
     Robot(String),

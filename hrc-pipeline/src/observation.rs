@@ -46,7 +46,7 @@ pub struct ParcelDetection {
 
 /// Action-class scores, when perception runs an action model itself (SlowOnly).
 #[derive(Debug, Clone, PartialEq)]
-pub struct ActionScores {
+pub struct LabelledActionScores {
     /// Label of each score.
     pub labels: Arc<[String]>,
     /// Softmax scores.
@@ -67,7 +67,7 @@ pub struct Observation {
     /// Every detected parcel.
     pub parcels: Vec<ParcelDetection>,
     /// Action scores from an action model, if one runs in perception.
-    pub action: Option<ActionScores>,
+    pub action: Option<LabelledActionScores>,
 }
 
 /// Turns frames into observations: a model stack on real frames, or the simulated perception

@@ -55,7 +55,7 @@ use crate::config::ModelsConfig;
 use crate::error::{Error, Result};
 use crate::frame::{DepthFrame, Frame};
 use crate::observation::{
-    ActionScores, InstanceMask, MeasuredPose, Observation, ParcelDetection, Perception,
+    InstanceMask, LabelledActionScores, MeasuredPose, Observation, ParcelDetection, Perception,
 };
 
 /// COCO-17 indices of the wrists.
@@ -88,7 +88,7 @@ struct ActionModel {
     labels: Arc<[String]>,
     sampler: ClipSampler,
     next_sample: u64,
-    last: Option<ActionScores>,
+    last: Option<LabelledActionScores>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -480,6 +480,15 @@ fn full_mask(m: &MaskWindow, width: u32, height: u32) -> Option<InstanceMask> {
     })
 }
 
+fn perceive_err(frame: &Frame, what: impl Into<String>, source: hrc_perception::Error) -> Error {
+    Error::Perceive {
+        frame: frame.index,
+        timestamp_s: frame.timestamp_s,
+        what: what.into(),
+        source: Box::new(source),
+    }
+}
+
 fn stage_err(frame: &Frame, message: String) -> Error {
     Error::Stage {
         stage: "perception",
@@ -532,9 +541,9 @@ impl Perception for ModelPerception {
         }
         let (wu, hu) = (w as usize, h as usize);
         let view = ImageView::rgb(&colour.rgb, wu, hu)
-            .map_err(|e| stage_err(frame, format!("colour image: {e}")))?;
+            .map_err(|e| perceive_err(frame, "colour image", e))?;
         let depth_view = DepthView::new(&depth.depth_z16, wu, hu, wu, depth.depth_scale_m as f32)
-            .map_err(|e| stage_err(frame, format!("depth image: {e}")))?;
+            .map_err(|e| perceive_err(frame, "depth image", e))?;
         let skeleton = self.skeleton(frame, view, &depth_view)?;
         let (joints, wrists) = match &skeleton {
             Some((j, w)) => (Some(j.as_slice()), *w),
@@ -576,7 +585,7 @@ impl ModelPerception {
         let people = self
             .pose
             .predict(&[view])
-            .map_err(|e| stage_err(frame, format!("pose model {}: {e}", self.pose_path)))?;
+            .map_err(|e| perceive_err(frame, format!("pose model {}", self.pose_path), e))?;
         let Some(person) = people
             .first()
             .into_iter()
@@ -605,9 +614,9 @@ impl ModelPerception {
             });
         }
         let lifted = self
-            .lifter(&frame.intrinsics)
-            .and_then(|l| Ok(l.lift(&kps, depth_view, None, min_score as f32)?))
-            .map_err(|e| stage_err(frame, format!("lifting keypoints: {e}")))?;
+            .lifter(&frame.intrinsics)?
+            .lift(&kps, depth_view, None, min_score as f32)
+            .map_err(|e| perceive_err(frame, "lifting keypoints", e))?;
         let wfc = frame.world_from_camera;
         let joints = lifted
             .iter()
@@ -643,7 +652,7 @@ impl ModelPerception {
         let dets = seg
             .yolo
             .predict(&[view])
-            .map_err(|e| stage_err(frame, format!("segmentation model {}: {e}", self.seg_path)))?;
+            .map_err(|e| perceive_err(frame, format!("segmentation model {}", self.seg_path), e))?;
         let dets: Vec<&Detection> = dets
             .first()
             .into_iter()
@@ -772,7 +781,11 @@ impl ModelPerception {
 
     /// The SlowOnly scores: a new clip's on every fourth frame once 8 are sampled, else the
     /// last clip's (nothing without a model).
-    fn action(&mut self, frame: &Frame, view: ImageView<'_>) -> Result<Option<ActionScores>> {
+    fn action(
+        &mut self,
+        frame: &Frame,
+        view: ImageView<'_>,
+    ) -> Result<Option<LabelledActionScores>> {
         let Some(a) = &mut self.action else {
             return Ok(None);
         };
@@ -780,18 +793,18 @@ impl ModelPerception {
             let interval = FRAME_INTERVAL as u64;
             a.next_sample = (frame.index / interval + 1) * interval;
             let f = preprocess_frame(&view)
-                .map_err(|e| stage_err(frame, format!("SlowOnly preprocessing: {e}")))?;
+                .map_err(|e| perceive_err(frame, "SlowOnly preprocessing", e))?;
             if a.sampler.push(f)
                 && let Some(clip) = a.sampler.clip()
             {
                 let scores = a
                     .model
                     .classify(&clip, 1)
-                    .map_err(|e| stage_err(frame, format!("SlowOnly model {}: {e}", a.path)))?;
+                    .map_err(|e| perceive_err(frame, format!("SlowOnly model {}", a.path), e))?;
                 let s = scores.into_iter().next().ok_or_else(|| {
                     stage_err(frame, format!("SlowOnly model {} gave no scores", a.path))
                 })?;
-                a.last = Some(ActionScores {
+                a.last = Some(LabelledActionScores {
                     labels: Arc::clone(&a.labels),
                     scores: s.scores.into_iter().map(f64::from).collect(),
                 });

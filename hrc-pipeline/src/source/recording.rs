@@ -304,12 +304,21 @@ impl RecordingSource {
         };
         let (w, h) = (self.meta.intrinsics.width, self.meta.intrinsics.height);
         let decode = |what: &str, path: &Path| -> Result<image::DynamicImage> {
+            let image_err = |source: image::ImageError| Error::Image {
+                what: format!(
+                    "recording {}: frame {index} (t = {} s): {what}",
+                    self.manifest_path.display(),
+                    f.timestamp_s
+                ),
+                path: path.to_path_buf(),
+                source: Box::new(source),
+            };
             let img = image::ImageReader::open(path)
-                .map_err(|e| fail(what, path, e.to_string()))?
+                .map_err(|e| image_err(image::ImageError::IoError(e)))?
                 .with_guessed_format()
-                .map_err(|e| fail(what, path, e.to_string()))?
+                .map_err(|e| image_err(image::ImageError::IoError(e)))?
                 .decode()
-                .map_err(|e| fail(what, path, e.to_string()))?;
+                .map_err(image_err)?;
             if (img.width(), img.height()) != (w, h) {
                 return Err(fail(
                     what,
@@ -507,8 +516,9 @@ pub fn write_recording<'a>(
 }
 
 fn image_write_error(path: &Path, e: image::ImageError) -> Error {
-    match e {
-        image::ImageError::IoError(io) => Error::io(path, io),
-        other => Error::io(path, std::io::Error::other(other.to_string())),
+    Error::Image {
+        what: "writing the".into(),
+        path: path.to_path_buf(),
+        source: Box::new(e),
     }
 }
