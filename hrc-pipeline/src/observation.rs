@@ -3,6 +3,7 @@
 use std::sync::Arc;
 
 use hrc_owas::{Keypoint, Layout};
+use hrc_perception::rle::Mask;
 use hrc_ukf::tracker::BodyPose;
 
 use crate::error::Result;
@@ -20,17 +21,6 @@ pub struct MeasuredPose {
     pub score: f64,
 }
 
-/// A full-image instance mask (255 = inside), shared between frames while it is unchanged.
-#[derive(Debug, Clone, PartialEq)]
-pub struct InstanceMask {
-    /// Width, pixels.
-    pub width: u32,
-    /// Height, pixels.
-    pub height: u32,
-    /// Row-major bytes.
-    pub data: Vec<u8>,
-}
-
 /// A detected parcel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParcelDetection {
@@ -38,8 +28,9 @@ pub struct ParcelDetection {
     pub score: f64,
     /// Box in pixels, `[x1, y1, x2, y2]`.
     pub xyxy: [f64; 4],
-    /// The instance mask, when the segmenter gives one.
-    pub mask: Option<Arc<InstanceMask>>,
+    /// The instance mask at the image's size, when the segmenter gives one (perception's
+    /// dense mask, 1 inside; shared between frames while it is unchanged).
+    pub mask: Option<Arc<Mask>>,
     /// Whether the parcel is in a hand (a held parcel's depth is not measured).
     pub held: bool,
 }

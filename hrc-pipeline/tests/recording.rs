@@ -302,8 +302,8 @@ fn model_perception_lifts_the_skeleton_and_measures_parcels_hands_and_actions() 
         // Face in the hole (nose, eyes), ears below the score: 12 joints remain.
         assert_eq!(found, 12, "frame {k}");
 
-        // Parcels: every parcel detection, full-size masks of 0 and 255, held when a hand
-        // box overlaps.
+        // Parcels: every parcel detection, full-size masks of 0 and 1, held when a hand box
+        // overlaps.
         assert_eq!(obs.parcels.len(), parcels.len());
         for (p, d) in obs.parcels.iter().zip(&parcels) {
             assert_eq!(p.xyxy, d.xyxy.map(f64::from));
@@ -312,9 +312,9 @@ fn model_perception_lifts_the_skeleton_and_measures_parcels_hands_and_actions() 
             let area = d.mask.as_ref().map_or(0, |m| m.area());
             match &p.mask {
                 Some(m) => {
-                    assert_eq!((m.width, m.height), (W, H));
-                    assert!(m.data.iter().all(|&v| v == 0 || v == 255));
-                    assert_eq!(m.data.iter().filter(|&&v| v == 255).count(), area);
+                    assert_eq!((m.width, m.height), (W as usize, H as usize));
+                    assert!(m.data.iter().all(|&v| v == 0 || v == 1));
+                    assert_eq!(m.area(), area);
                 }
                 None => assert_eq!(area, 0),
             }

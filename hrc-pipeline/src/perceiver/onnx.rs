@@ -55,7 +55,7 @@ use crate::config::ModelsConfig;
 use crate::error::{Error, Result};
 use crate::frame::{DepthFrame, Frame};
 use crate::observation::{
-    InstanceMask, LabelledActionScores, MeasuredPose, Observation, ParcelDetection, Perception,
+    LabelledActionScores, MeasuredPose, Observation, ParcelDetection, Perception,
 };
 
 /// COCO-17 indices of the wrists.
@@ -458,28 +458,6 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
-/// A full-size instance mask (255 inside) from a mask window; `None` when empty.
-fn full_mask(m: &MaskWindow, width: u32, height: u32) -> Option<InstanceMask> {
-    if m.area() == 0 {
-        return None;
-    }
-    let (w, h) = (width as usize, height as usize);
-    let mut data = vec![0u8; w * h];
-    for (x, y) in window_pixels(m, 1) {
-        if x < w
-            && y < h
-            && let Some(v) = data.get_mut(y * w + x)
-        {
-            *v = 255;
-        }
-    }
-    Some(InstanceMask {
-        width,
-        height,
-        data,
-    })
-}
-
 fn perceive_err(frame: &Frame, what: impl Into<String>, source: hrc_perception::Error) -> Error {
     Error::Perceive {
         frame: frame.index,
@@ -702,11 +680,12 @@ impl ModelPerception {
             parcels.push(ParcelDetection {
                 score: clamp01(d.score),
                 xyxy: d.xyxy.map(f64::from),
+                // Perception's dense mask at the frame's size (an empty one is no mask).
                 mask: d
                     .mask
                     .as_ref()
-                    .and_then(|m| full_mask(m, w, h))
-                    .map(Arc::new),
+                    .filter(|m| m.area() > 0 && m.image_size() == [w as usize, h as usize])
+                    .map(|m| Arc::new(m.to_full())),
                 held,
             });
             if let Some((p, z)) = body_position(d, depth, &intr, &wfc) {

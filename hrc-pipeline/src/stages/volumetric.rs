@@ -10,9 +10,11 @@ use hrc_volumetric::{DepthImage, Estimate, Estimator, Intrinsics, Mask, Region};
 use super::perceive::Perceived;
 use super::stage::{FrameIndexed, Stage, dist_xy};
 use crate::config::{VolumetricConfig, VolumetricMode};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::frame::DepthFrame;
-use crate::observation::{InstanceMask, Observation};
+use hrc_perception::rle::Mask as PerceivedMask;
+
+use crate::observation::Observation;
 
 /// A parcel measured at rest.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -41,7 +43,7 @@ pub struct VolumetricStage {
     next_id: u64,
     /// The masks of the last frame and the parcel each showed (unchanged masks are not
     /// measured again).
-    seen_masks: Vec<(Arc<InstanceMask>, Option<u64>)>,
+    seen_masks: Vec<(Arc<PerceivedMask>, Option<u64>)>,
     failures: u64,
     shared: Arc<Vec<MeasuredParcel>>,
 }
@@ -100,7 +102,7 @@ impl VolumetricStage {
         let before = self.known.len();
         self.known.retain(|(_, last)| timestamp_s - last <= forget);
         let mut changed = self.known.len() != before;
-        let masks: Vec<Arc<InstanceMask>> = obs
+        let masks: Vec<Arc<PerceivedMask>> = obs
             .parcels
             .iter()
             .filter(|d| !d.held)
@@ -140,7 +142,15 @@ impl VolumetricStage {
                     depth.height,
                     depth.depth_scale_m,
                 )?;
-                let m = Mask::new(&mask.data, mask.width, mask.height)?;
+                let (Ok(mask_w), Ok(mask_h)) =
+                    (u32::try_from(mask.width), u32::try_from(mask.height))
+                else {
+                    return Err(Error::Stage {
+                        stage: "volumetric",
+                        message: format!("a {} x {} pixel mask", mask.width, mask.height),
+                    });
+                };
+                let m = Mask::new(&mask.data, mask_w, mask_h)?;
                 let result = match (self.settings.mode, self.settings.dmax_m) {
                     // The paper's Dmax: the floor's depth behind the parcel, from the camera
                     // pose (the floor is z = 0).
@@ -194,13 +204,13 @@ impl VolumetricStage {
 /// The world position of a parcel's top-face centre from its mask, the mask's pixel count
 /// and its centroid pixel.
 fn mask_top_world(
-    mask: &InstanceMask,
+    mask: &PerceivedMask,
     depth: &DepthFrame,
     intr: &Intrinsics,
     world_from_camera: &Isometry3<f64>,
 ) -> Option<([f64; 3], u64, [f64; 2])> {
     let (mut sx, mut sy, mut n) = (0.0f64, 0.0f64, 0u64);
-    let w = mask.width as usize;
+    let w = mask.width;
     for (i, &v) in mask.data.iter().enumerate() {
         if v != 0 {
             sx += (i % w) as f64;

@@ -13,18 +13,18 @@ use rand_pcg::Pcg64Mcg;
 use super::timeline::Timeline;
 use crate::error::Result;
 use crate::frame::DepthFrame;
-use crate::observation::InstanceMask;
+use hrc_perception::rle::Mask;
 
 /// A depth rendering of a set of resting parcels, with their noisy masks.
 #[derive(Debug, Clone)]
 pub(super) struct Rendered {
     pub(super) resting: Vec<usize>,
     pub(super) depth: Arc<DepthFrame>,
-    pub(super) masks: Vec<Arc<InstanceMask>>,
+    pub(super) masks: Vec<Arc<Mask>>,
 }
 
 /// The depth image and the masks of the parcels in it.
-pub(super) type DepthAndMasks = (Arc<DepthFrame>, Vec<(usize, Arc<InstanceMask>)>);
+pub(super) type DepthAndMasks = (Arc<DepthFrame>, Vec<(usize, Arc<Mask>)>);
 
 /// The current rendering, the empty floor's (rendered once) and the number of renderings.
 #[derive(Debug, Default)]
@@ -121,10 +121,10 @@ impl DepthCache {
                     }
                 }
             }
-            masks.push(Arc::new(InstanceMask {
-                width: w,
-                height: h,
-                data,
+            masks.push(Arc::new(Mask {
+                width: wu,
+                height: hu,
+                data: data.into_iter().map(|v| u8::from(v != 0)).collect(),
             }));
         }
         let depth = Arc::new(DepthFrame {
