@@ -129,3 +129,34 @@ impl Error {
 
 /// The pipeline's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chain printed cause by cause says each thing once.
+    #[test]
+    fn a_chain_says_each_thing_once() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let e = Error::io("/x/hrc.toml", io);
+        assert_eq!(e.to_string(), "/x/hrc.toml");
+        assert_eq!(e.chain(), "/x/hrc.toml: no such file");
+        let json = serde_json::from_str::<serde_json::Value>("{").map_err(|source| Error::Json {
+            what: "summary".into(),
+            source,
+        });
+        let chain = json.map(|_| ()).map_err(|e| e.chain());
+        assert_eq!(
+            chain,
+            Err("summary: EOF while parsing an object at line 1 column 1".into())
+        );
+        let gone = Error::FeatureDisabled {
+            what: "reading a scenario",
+            feature: "toml",
+        };
+        assert_eq!(
+            gone.chain(),
+            "reading a scenario needs the `toml` feature of hrc-pipeline"
+        );
+    }
+}

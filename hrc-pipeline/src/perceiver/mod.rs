@@ -8,5 +8,6 @@ pub mod onnx;
 pub mod simulated;
 
 #[cfg(feature = "onnx")]
+#[cfg_attr(docsrs, doc(cfg(feature = "onnx")))]
 pub use onnx::ModelPerception;
 pub use simulated::SimulatedPerception;
