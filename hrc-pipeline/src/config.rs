@@ -653,9 +653,10 @@ impl Config {
     pub fn from_toml(name: &str, text: &str) -> Result<ValidConfig> {
         #[cfg(feature = "toml")]
         {
-            let c: Self = toml::from_str(text).map_err(|e| Error::Config {
+            let c: Self = toml::from_str(text).map_err(|e| Error::Toml {
+                kind: "configuration",
                 name: name.to_owned(),
-                message: e.to_string(),
+                source: Box::new(e),
             })?;
             c.validate()
         }

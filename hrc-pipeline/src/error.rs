@@ -80,12 +80,25 @@ pub enum Error {
         source: serde_json::Error,
     },
     /// Drawing a plot.
-    #[error("plot {plot}: {message}")]
+    #[error("plot {plot}")]
     Plot {
-        /// The plot's file stem.
+        /// The plot's file stem (`font` for the embedded font).
         plot: String,
-        /// What the plotting backend reported.
-        message: String,
+        /// What the plotting backend, the font registry or the PNG encoder reported.
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// A configuration or scenario file is not valid TOML for its type (a missing or unknown
+    /// key, a value of the wrong type, an unknown kind; the message shows the line).
+    #[cfg(feature = "toml")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "toml")))]
+    #[error("{kind} {name}")]
+    Toml {
+        /// `configuration` or `scenario`.
+        kind: &'static str,
+        /// The file or scenario.
+        name: String,
+        /// What the TOML parser reported.
+        source: Box<toml::de::Error>,
     },
     /// From `hrc-owas`.
     #[error(transparent)]

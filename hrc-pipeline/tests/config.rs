@@ -208,6 +208,11 @@ fn same(a: &Value, b: &Value) -> bool {
 fn config_error(text: &str) -> (String, String) {
     match Config::from_toml("test.toml", text) {
         Err(Error::Config { name, message }) => (name, message),
+        Err(Error::Toml {
+            kind: "configuration",
+            name,
+            source,
+        }) => (name, source.to_string()),
         Err(other) => panic!("{text:?}: not a configuration error: {other}"),
         Ok(c) => panic!("{text:?}: accepted: {c:?}"),
     }
@@ -702,6 +707,14 @@ fn scenario_error(text: &str) -> String {
         Err(Error::Scenario { name, message }) => {
             assert_eq!(name, "t.toml");
             message
+        }
+        Err(Error::Toml {
+            kind: "scenario",
+            name,
+            source,
+        }) => {
+            assert_eq!(name, "t.toml");
+            source.to_string()
         }
         Err(other) => panic!("not a scenario error: {other}"),
         Ok(s) => panic!("accepted: {s:?}"),

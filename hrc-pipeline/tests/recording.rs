@@ -514,8 +514,9 @@ fn write_small(tag: &str) -> PathBuf {
     dir
 }
 
+/// The error and its causes, as the program prints them.
 fn open_err(dir: &Path) -> String {
-    RecordingSource::open(dir).unwrap_err().to_string()
+    RecordingSource::open(dir).unwrap_err().chain()
 }
 
 fn edit_manifest(dir: &Path, f: impl FnOnce(&mut serde_json::Value)) {

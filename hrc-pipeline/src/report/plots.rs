@@ -105,7 +105,7 @@ fn ensure_font() -> Result<()> {
         .clone()
         .map_err(|message| Error::Plot {
             plot: "font".to_owned(),
-            message,
+            source: message.into(),
         })
 }
 
@@ -116,9 +116,9 @@ fn write_plot(dir: &Path, kind: Kind, data: &PlotData) -> Result<PlotFile> {
     } else {
         format!("{}: {}", data.title, kind.name())
     };
-    let plot_error = |message: String| Error::Plot {
+    let plot_error = |source: Box<dyn std::error::Error + Send + Sync>| Error::Plot {
         plot: stem.to_owned(),
-        message,
+        source,
     };
 
     // PNG: draw into an RGB buffer and encode it with `image` (already in the tree, unlike the
@@ -127,17 +127,17 @@ fn write_plot(dir: &Path, kind: Kind, data: &PlotData) -> Result<PlotFile> {
     {
         let backend =
             BitMapBackend::<RGBPixel>::with_buffer_and_format(&mut pixels, (WIDTH, HEIGHT))
-                .map_err(|e| plot_error(e.to_string()))?;
+                .map_err(|e| plot_error(Box::new(e)))?;
         let root = backend.into_drawing_area();
-        draw(&root, kind, &title, data).map_err(|e| plot_error(e.to_string()))?;
-        root.present().map_err(|e| plot_error(e.to_string()))?;
+        draw(&root, kind, &title, data).map_err(|e| plot_error(Box::new(e)))?;
+        root.present().map_err(|e| plot_error(Box::new(e)))?;
     }
     let mut png_bytes = Vec::new();
     {
         use image::ImageEncoder as _;
         image::codecs::png::PngEncoder::new(&mut png_bytes)
             .write_image(&pixels, WIDTH, HEIGHT, image::ExtendedColorType::Rgb8)
-            .map_err(|e| plot_error(format!("encoding PNG: {e}")))?;
+            .map_err(|e| plot_error(Box::new(e)))?;
     }
     let png = dir.join(format!("{stem}.png"));
     std::fs::write(&png, &png_bytes).map_err(|e| Error::io(&png, e))?;
@@ -145,8 +145,8 @@ fn write_plot(dir: &Path, kind: Kind, data: &PlotData) -> Result<PlotFile> {
     let mut svg_text = String::new();
     {
         let root = SVGBackend::with_string(&mut svg_text, (WIDTH, HEIGHT)).into_drawing_area();
-        draw(&root, kind, &title, data).map_err(|e| plot_error(e.to_string()))?;
-        root.present().map_err(|e| plot_error(e.to_string()))?;
+        draw(&root, kind, &title, data).map_err(|e| plot_error(Box::new(e)))?;
+        root.present().map_err(|e| plot_error(Box::new(e)))?;
     }
     let svg = dir.join(format!("{stem}.svg"));
     std::fs::write(&svg, svg_text.as_bytes()).map_err(|e| Error::io(&svg, e))?;

@@ -186,7 +186,10 @@ impl RecordingSource {
                  docs/recording.md"
             ))
         })?;
-        let m: Manifest = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+        let m: Manifest = serde_json::from_str(&text).map_err(|source| Error::Json {
+            what: name.clone(),
+            source,
+        })?;
         check_meta(m.rate_hz, m.depth_scale_m, &m.intrinsics).map_err(&bad)?;
         let world_from_camera = pose_from_json(&m.world_from_camera).map_err(&bad)?;
         if m.frames.is_empty() {

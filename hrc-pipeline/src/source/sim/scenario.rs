@@ -258,9 +258,10 @@ impl Scenario {
     pub fn from_toml(name: &str, text: &str) -> Result<Self> {
         #[cfg(feature = "toml")]
         {
-            let scenario: Self = toml::from_str(text).map_err(|e| Error::Scenario {
+            let scenario: Self = toml::from_str(text).map_err(|e| Error::Toml {
+                kind: "scenario",
                 name: name.to_owned(),
-                message: e.to_string(),
+                source: Box::new(e),
             })?;
             scenario.check(name)?;
             Ok(scenario)
