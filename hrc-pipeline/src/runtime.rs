@@ -34,11 +34,11 @@ use crate::observation::Perception;
 use crate::queue::{Pushed, QueueStats, Receiver, RecvError, Sender, queue};
 use crate::recorder::Recorder;
 use crate::report::PlotData;
-use crate::robot::{Robot, RobotThread};
+use crate::robot::Robot;
 use crate::stages::decision::{Decider, DecisionStage};
 use crate::stages::{
     ActionStage, FrameIndexed, GraspStage, OwasStage, PerceptionStage, Stage, TrackingStage,
-    VolumetricStage,
+    VolumetricStage, robot_stage,
 };
 use crate::truth::TruthFeed;
 
@@ -355,14 +355,23 @@ where
 
     // Every stage is made before any thread starts, so a bad setting fails the run before
     // a frame is captured.
+    // The robot stage: the robot in its own thread, answering the decision stage's link.
+    let (robot_link, robot, robot_queues) = robot_stage(robot);
+    let rob = spawn_stage(
+        "robot",
+        robot_queues.requests,
+        robot,
+        robot_queues.replies,
+        &failure,
+        &control,
+    )?;
     let decision = DecisionStage::new(
         &config.decision,
         config.fatigue.threshold,
         setup.weight_limit_kg,
         setup.home_m,
         setup.container_m,
-        // The robot stage: the robot in its own thread, answering the decision stage.
-        RobotThread::spawn(robot)?,
+        robot_link,
     )?;
     let recorder = Recorder::create(
         &out_dir,
@@ -465,6 +474,7 @@ where
     let session = join("owas", ows, &failure, &control).map(|s| s.summary());
     let _ = join("action", act, &failure, &control);
     let _ = join("decision", dec, &failure, &control);
+    let _ = join("robot", rob, &failure, &control);
     let recorded = join("recorder", rec, &failure, &control);
     let error = failure.take();
     let interrupted = error.is_none() && control.stop.load(Ordering::SeqCst);

@@ -770,6 +770,15 @@ fn every_builtin_scenario_loads_and_builds() {
         other => panic!("{other:?}"),
     };
     assert!(message.contains("paper, warehouse, faults"), "{message}");
+    // A misspelt name is neither a built-in scenario nor a file.
+    let message = match Scenario::load("papr") {
+        Err(Error::Scenario { message, .. }) => message,
+        other => panic!("{other:?}"),
+    };
+    assert!(
+        message.contains("neither a built-in scenario (paper, warehouse, faults) nor a file"),
+        "{message}"
+    );
 }
 
 #[test]

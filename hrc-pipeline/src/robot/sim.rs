@@ -348,7 +348,6 @@ impl Robot for SimRobot {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use crate::robot::RobotThread;
 
     #[test]
     fn moves_with_the_trapezoidal_profile_and_reports_done() {
@@ -371,30 +370,6 @@ mod tests {
         let s = r.update(1.34).unwrap();
         assert_eq!(s.feedback.as_deref(), Some("MoveToParcel:done"));
         assert_eq!(s.tool_m, [0.5, 0.0, 1.0]);
-    }
-
-    #[test]
-    fn the_robot_thread_answers_as_the_robot_does() {
-        let limits = SimRobotLimits::default();
-        let mut direct = SimRobot::new([0.0, 0.0, 1.0], limits).unwrap();
-        let mut threaded =
-            RobotThread::spawn(SimRobot::new([0.0, 0.0, 1.0], limits).unwrap()).unwrap();
-        assert_eq!(threaded.name(), "simulated UR16e");
-        let cmd = RobotCommand::Step {
-            name: "MoveToParcel".into(),
-            target_m: Some([0.5, 0.3, 0.8]),
-            parcel_weight_kg: None,
-        };
-        direct.command(&cmd, 0.0).unwrap();
-        threaded.command(&cmd, 0.0).unwrap();
-        for k in 1..100 {
-            let t = k as f64 * 0.02;
-            assert_eq!(direct.update(t).unwrap(), threaded.update(t).unwrap());
-        }
-        direct.stop(2.0).unwrap();
-        threaded.stop(2.0).unwrap();
-        assert_eq!(direct.update(2.1).unwrap(), threaded.update(2.1).unwrap());
-        assert!(threaded.update(f64::NAN).is_err());
     }
 
     #[test]

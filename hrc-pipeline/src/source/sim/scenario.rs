@@ -307,6 +307,15 @@ impl Scenario {
             return Self::builtin(name_or_path);
         }
         let path = Path::new(name_or_path);
+        if !path.exists() {
+            return Err(Error::Scenario {
+                name: name_or_path.to_owned(),
+                message: format!(
+                    "neither a built-in scenario ({}) nor a file",
+                    BUILTIN.map(|(n, _)| n).join(", ")
+                ),
+            });
+        }
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Self::from_toml(name_or_path, &text)
     }
