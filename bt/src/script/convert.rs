@@ -4,7 +4,7 @@
 use std::borrow::Cow;
 use std::fmt;
 
-use super::{Env, ScriptError, Value};
+use super::value::{Env, ScriptError, Value, ValueKind};
 
 /// An error message; most are fixed texts.
 pub(super) type Msg = Cow<'static, str>;
@@ -22,31 +22,6 @@ const ERR_IMPLICIT_BOOL: &str = "Implicit casting to bool is not allowed";
 const ERR_STRING_TO_BOOL: &str =
     "[Any::convert]: no known safe conversion between [std::string] and [bool]";
 pub(super) const ERR_FLOAT_TO_INT: &str = "Invalid floating point to integer conversion";
-
-/// The type a typed blackboard entry (a port) holds; see [`convert_from_string`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum ValueKind {
-    /// `bool`
-    Bool,
-    /// `i64`
-    Int,
-    /// `f64`
-    Double,
-    /// `String`
-    Str,
-}
-
-impl ValueKind {
-    /// The name used in error messages, as [`Value::type_name`].
-    pub fn name(self) -> &'static str {
-        match self {
-            ValueKind::Bool => "bool",
-            ValueKind::Int => "int",
-            ValueKind::Double => "double",
-            ValueKind::Str => "string",
-        }
-    }
-}
 
 /// Parses the number at the start of `s` like C++ `std::stod`, which is what
 /// BehaviorTree.CPP uses to read a string as a double: leading whitespace is
@@ -229,12 +204,12 @@ fn hex_digit(c: u8) -> u8 {
 /// compares a string with a number (`x == 3` where `x` holds `"3"`), or
 /// assigns a string to a free numeric entry: `"true"` is 1, `"false"` is 0,
 /// the name of a registered enum is its value, anything else is read with
-/// [`string_to_double`] (so `" 3"`, `"3abc"`, `"0x1F"`, `"1e3"` work, and
+/// [`string_to_double`](super::string_to_double) (so `" 3"`, `"3abc"`, `"0x1F"`, `"1e3"` work, and
 /// `"abc"`, `""`, `"True"` are errors).
 ///
 /// BehaviorTree.CPP does not convert a string entry when it is read: `x + 1`
 /// with `x` holding `"3"` is an error ("Operation not permitted"), and
-/// `x ? a : b` reads `x` with [`string_to_double`] only.
+/// `x ? a : b` reads `x` with [`string_to_double`](super::string_to_double) only.
 ///
 /// # Errors
 ///
@@ -265,7 +240,7 @@ pub(super) fn string_to_number_impl(s: &str, env: &dyn Env) -> Result<f64, Msg> 
 ///
 /// * `Int`: an optional `-` and decimal digits at the very start (no leading
 ///   space or `+`); what follows is ignored (`"7.5"` is 7, `"0x1F"` is 0);
-/// * `Double`: [`string_to_double`];
+/// * `Double`: [`string_to_double`](super::string_to_double);
 /// * `Bool`: `true` / `TRUE` / `True` / `1` or `false` / `FALSE` / `False` / `0`;
 /// * `Str`: the string itself.
 ///
@@ -449,4 +424,89 @@ pub(super) fn append_string(out: &mut String, v: &Value) {
         Value::Double(d) => write_double(out, *d),
         Value::Empty => Ok(()),
     };
+}
+
+impl Value {
+    /// Whether this is a number for the scripting language: `Int`, `Double` or
+    /// `Bool` (BehaviorTree.CPP stores booleans as integers).
+    pub fn is_number(&self) -> bool {
+        matches!(self, Value::Int(_) | Value::Double(_) | Value::Bool(_))
+    }
+
+    /// Whether this is a [`Value::Str`].
+    pub fn is_string(&self) -> bool {
+        matches!(self, Value::Str(_))
+    }
+
+    /// Whether this is [`Value::Empty`].
+    pub fn is_empty(&self) -> bool {
+        matches!(self, Value::Empty)
+    }
+
+    /// The name of the value's type, as used in error messages:
+    /// `"empty"`, `"bool"`, `"int"`, `"double"` or `"string"`.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Value::Empty => "empty",
+            Value::Bool(_) => "bool",
+            Value::Int(_) => "int",
+            Value::Double(_) => "double",
+            Value::Str(_) => "string",
+        }
+    }
+
+    /// The [`ValueKind`] of this value, `None` for [`Value::Empty`].
+    pub fn kind(&self) -> Option<ValueKind> {
+        match self {
+            Value::Empty => None,
+            Value::Bool(_) => Some(ValueKind::Bool),
+            Value::Int(_) => Some(ValueKind::Int),
+            Value::Double(_) => Some(ValueKind::Double),
+            Value::Str(_) => Some(ValueKind::Str),
+        }
+    }
+
+    /// Converts to `bool` exactly as BehaviorTree.CPP's `Any::cast<bool>()`,
+    /// which is what `ScriptCondition` and the pre-conditions use: `Bool` as
+    /// is; `Int` 0 or 1 only; `Double` non-negative (`0.0` is false, anything
+    /// else, NaN included, is true); strings and negative numbers are errors.
+    ///
+    /// # Errors
+    ///
+    /// [`ScriptError::Eval`] with BehaviorTree.CPP's message for a value that
+    /// does not convert (`2`, `-1`, `-0.5`, any string, `Empty`).
+    pub fn to_bool(&self) -> Result<bool, ScriptError> {
+        cast_bool(self).map_err(|message| ScriptError::Eval {
+            message: message.into_owned(),
+        })
+    }
+
+    /// Converts to `f64` as BehaviorTree.CPP's `Any::cast<double>()`: numbers
+    /// (an integer beyond 2^53 that a double cannot hold exactly is an error),
+    /// and strings parsed like C's `strtod` (see [`string_to_double`](super::string_to_double)).
+    ///
+    /// # Errors
+    ///
+    /// [`ScriptError::Eval`] for an integer of magnitude 2^53 or more, a
+    /// string with no number at its start, and `Empty`.
+    pub fn to_f64(&self) -> Result<f64, ScriptError> {
+        cast_double(self).map_err(|message| ScriptError::Eval {
+            message: message.into_owned(),
+        })
+    }
+}
+
+/// Formats like BehaviorTree.CPP's `Any::cast<std::string>()`: integers in
+/// decimal, booleans as `1` / `0`, reals like C++ `std::to_string`
+/// (`"%f"`: `1.500000`, `inf`, `nan`), strings as they are, `Empty` as nothing.
+impl fmt::Display for Value {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Value::Empty => Ok(()),
+            Value::Bool(b) => f.write_str(if *b { "1" } else { "0" }),
+            Value::Int(i) => write!(f, "{i}"),
+            Value::Double(d) => write_double(f, *d),
+            Value::Str(s) => f.write_str(s),
+        }
+    }
 }

@@ -7,7 +7,7 @@ use super::convert::{
     self, EQ_EPSILON, ERR_EMPTY_CAST, ERR_FLOAT_TO_INT, ERR_STRING_TO_NUMBER, Msg,
 };
 use super::parser::{AssignOp, BinaryOp, CmpOp, Node, UnaryOp};
-use super::{Env, Value, ValueKind};
+use super::value::{Env, Value, ValueKind};
 
 /// A run-time error: message and byte offset of the operator or name.
 #[derive(Debug)]

@@ -17,8 +17,8 @@
 //! Every expression (the whole statement, the inside of parentheses, the
 //! middle of `?:`) may hold at most 256 operators, as in lexy.
 
-use super::Value;
 use super::lexer::{Atom, Class, Cursor, Infix, Prefix, SyntaxError, Ws};
+use super::value::Value;
 
 /// Most operators in one expression (lexy's `max_operator_nesting`).
 const MAX_OPERATORS: u32 = 256;

@@ -18,7 +18,9 @@
 mod conditions;
 mod control;
 mod decorator;
+mod hooks;
 mod leaf;
+mod switch_eq;
 
 use std::any::Any;
 use std::sync::Arc;
@@ -32,8 +34,8 @@ use crate::registry::NodeKind;
 use crate::script::{Env, Script, Value};
 use crate::status::Status;
 
-pub(crate) use conditions::{Conditions, POST_NAMES, PRE_NAMES};
-pub use control::check_string_equality;
+pub(crate) use hooks::{Conditions, POST_NAMES, PRE_NAMES};
+pub use switch_eq::check_string_equality;
 
 /// How `tick_root` loops (BT.CPP's `TickOption`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
