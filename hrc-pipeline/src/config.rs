@@ -720,9 +720,9 @@ impl Config {
         }
         positive("tracking.reset_jump_m", self.tracking.reset_jump_m)?;
         positive("tracking.lost_after_s", self.tracking.lost_after_s)?;
-        self.owas.validate().map_err(|e| Error::Config {
-            name: "owas".into(),
-            message: e.to_string(),
+        self.owas.validate().map_err(|e| Error::Invalid {
+            what: "configuration owas".into(),
+            source: Box::new(e),
         })?;
         if !(self.fatigue.threshold.is_finite() && (0.0..=1.0).contains(&self.fatigue.threshold)) {
             return bad(

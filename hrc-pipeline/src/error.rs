@@ -22,6 +22,16 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A value that another crate checked and refused (`[owas]` values by `hrc-owas`, a
+    /// recording's intrinsics by `hrc-volumetric`), or a file that could not be read, with
+    /// what it was.
+    #[error("{what}")]
+    Invalid {
+        /// What was refused (`configuration owas`, `recording DIR/recording.json: intrinsics`).
+        what: String,
+        /// Why.
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
     /// A stage failed; the pipeline shuts down and writes its report.
     #[error("stage {stage} failed: {message}")]
     Stage {

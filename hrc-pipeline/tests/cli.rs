@@ -134,7 +134,7 @@ fn bad_input_is_a_clear_error() {
     ]);
     assert!(!ok);
     assert!(
-        stderr.contains("nowhere") && stderr.contains("No such file"),
+        stderr.contains("hrc: error: scenario nowhere: neither a built-in scenario (paper, warehouse, faults) nor a file"),
         "{stderr}"
     );
     let (ok, _, stderr) = hrc(&["demo", "--fast", "--realtime"]);

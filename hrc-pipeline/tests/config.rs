@@ -213,6 +213,12 @@ fn config_error(text: &str) -> (String, String) {
             name,
             source,
         }) => (name, source.to_string()),
+        Err(Error::Invalid { what, source }) => (
+            what.strip_prefix("configuration ")
+                .unwrap_or(&what)
+                .to_owned(),
+            source.to_string(),
+        ),
         Err(other) => panic!("{text:?}: not a configuration error: {other}"),
         Ok(c) => panic!("{text:?}: accepted: {c:?}"),
     }

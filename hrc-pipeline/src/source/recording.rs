@@ -94,23 +94,24 @@ struct FrameJson {
     depth: String,
 }
 
-/// Checks the camera description shared by reading and writing; `Err` is the message.
-fn check_meta(
-    rate_hz: f64,
-    depth_scale_m: f64,
-    intrinsics: &Intrinsics,
-) -> std::result::Result<(), String> {
+/// Checks the camera description shared by reading and writing; `name` says whose.
+fn check_meta(name: &str, rate_hz: f64, depth_scale_m: f64, intrinsics: &Intrinsics) -> Result<()> {
+    let bad = |message: String| Error::Config {
+        name: name.to_owned(),
+        message,
+    };
     if !(rate_hz.is_finite() && rate_hz > 0.0) {
-        return Err(format!("rate_hz {rate_hz}: must be finite and > 0"));
+        return Err(bad(format!("rate_hz {rate_hz}: must be finite and > 0")));
     }
     if !(depth_scale_m.is_finite() && depth_scale_m > 0.0) {
-        return Err(format!(
+        return Err(bad(format!(
             "depth_scale_m {depth_scale_m}: must be finite and > 0"
-        ));
+        )));
     }
-    intrinsics
-        .validate()
-        .map_err(|e| format!("intrinsics: {e}"))
+    intrinsics.validate().map_err(|e| Error::Invalid {
+        what: format!("configuration {name}: intrinsics"),
+        source: Box::new(e),
+    })
 }
 
 /// The pose from a translation and a (w, x, y, z) quaternion, normalised; `Err` is the
@@ -180,17 +181,18 @@ impl RecordingSource {
                 dir.display()
             )));
         }
-        let text = std::fs::read_to_string(&manifest_path).map_err(|e| {
-            bad(format!(
-                "cannot read the manifest ({e}); a recording directory holds {MANIFEST}, see \
-                 docs/recording.md"
-            ))
+        let text = std::fs::read_to_string(&manifest_path).map_err(|e| Error::Invalid {
+            what: format!(
+                "configuration {name}: cannot read the manifest (a recording directory holds \
+                 {MANIFEST}, see docs/recording.md)"
+            ),
+            source: Box::new(e),
         })?;
         let m: Manifest = serde_json::from_str(&text).map_err(|source| Error::Json {
             what: name.clone(),
             source,
         })?;
-        check_meta(m.rate_hz, m.depth_scale_m, &m.intrinsics).map_err(&bad)?;
+        check_meta(&name, m.rate_hz, m.depth_scale_m, &m.intrinsics)?;
         let world_from_camera = pose_from_json(&m.world_from_camera).map_err(&bad)?;
         if m.frames.is_empty() {
             return Err(bad("the recording has no frames".into()));
@@ -424,7 +426,7 @@ pub fn write_recording<'a>(
         name: name.clone(),
         message,
     };
-    check_meta(meta.rate_hz, meta.depth_scale_m, &meta.intrinsics).map_err(&bad)?;
+    check_meta(&name, meta.rate_hz, meta.depth_scale_m, &meta.intrinsics)?;
     let pose = pose_to_json(&meta.world_from_camera);
     pose_from_json(&pose).map_err(&bad)?;
     let mut frames = frames.into_iter().peekable();
