@@ -33,6 +33,17 @@ pub enum Error {
         /// What was wrong with it.
         message: String,
     },
+    /// An element's port could not be bound to its blackboard entry (the blackboard refused
+    /// the declaration or the value).
+    #[error("line {line}, <{element}>")]
+    ElementBinding {
+        /// 1-based line of the element.
+        line: u32,
+        /// The element's name.
+        element: String,
+        /// What the blackboard reported.
+        source: Box<Error>,
+    },
     /// The document structure is wrong (no `<root>`, no tree to execute, ...).
     #[error("{0}")]
     Document(String),

@@ -56,6 +56,15 @@ impl Element {
             message: message.into(),
         }
     }
+
+    /// A blackboard error while binding this element's ports.
+    fn binding_err(&self, source: Error) -> Error {
+        Error::ElementBinding {
+            line: self.line,
+            element: self.name.clone(),
+            source: Box::new(source),
+        }
+    }
 }
 
 /// A port declared in `<TreeNodesModel>`.
@@ -610,7 +619,7 @@ impl<'a> Build<'a> {
                 let id = self
                     .bb
                     .declare_in(scope, key, spec.ty)
-                    .map_err(|e| el.err(e.to_string()))?;
+                    .map_err(|e| el.binding_err(e))?;
                 Binding::Entry(id)
             }
             None => {
@@ -683,10 +692,10 @@ impl<'a> Build<'a> {
                     let id = self
                         .bb
                         .declare_local(scope, &k)
-                        .map_err(|e| el.err(e.to_string()))?;
+                        .map_err(|e| el.binding_err(e))?;
                     self.bb
                         .write(id, Value::Str(v))
-                        .map_err(|e| el.err(e.to_string()))?;
+                        .map_err(|e| el.binding_err(e))?;
                 }
             }
         }

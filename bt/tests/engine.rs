@@ -17,10 +17,17 @@ use hrc_bt::{
 };
 
 /// The error message of building `body` as the main tree.
+/// The load error and its causes, as a program prints them.
 fn load_err(reg: &Registry, body: &str) -> String {
-    reg.create_tree_from_text(&xml(body), None)
-        .unwrap_err()
-        .to_string()
+    let e = reg.create_tree_from_text(&xml(body), None).unwrap_err();
+    let mut text = e.to_string();
+    let mut cause = std::error::Error::source(&e);
+    while let Some(c) = cause {
+        text.push_str(": ");
+        text.push_str(&c.to_string());
+        cause = c.source();
+    }
+    text
 }
 
 fn xml(body: &str) -> String {
