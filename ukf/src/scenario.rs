@@ -27,6 +27,7 @@ pub struct TrackingScenario {
 }
 
 /// SplitMix64, for deterministic noise without a dependency.
+#[derive(Debug, Clone)]
 struct Rng(u64);
 
 impl Rng {
@@ -48,12 +49,46 @@ impl Rng {
 /// `steps` frames at 30 Hz of lifting-like motions with turning wrists.
 #[must_use]
 pub fn lifting(steps: usize, seed: u64, corruption: Corruption) -> TrackingScenario {
-    let mut rng = Rng(seed);
-    let mut q: [Quat; BODIES] =
-        [[0.0, 0.0, 0.3], [0.2, -0.1, 0.0], [-0.2, 0.1, 0.5]].map(|v| quat::exp(&v));
     let mut rows = Vec::with_capacity(steps + 1);
     let mut truth = Vec::with_capacity(steps + 1);
-    for k in 0..=steps {
+    for (row, true_poses) in Lifting::new(seed, corruption).take(steps + 1) {
+        rows.push(row);
+        truth.push(true_poses);
+    }
+    TrackingScenario { rows, truth }
+}
+
+/// The frames of [`lifting`] one at a time, without end (row 0 holds the initial measured
+/// pose): for runs too long to hold in memory. `lifting(n, seed, c)` is the first `n + 1`.
+#[derive(Debug, Clone)]
+pub struct Lifting {
+    rng: Rng,
+    q: [Quat; BODIES],
+    k: usize,
+    corruption: Corruption,
+}
+
+impl Lifting {
+    /// The motion with the noise of `seed` and `corruption`.
+    #[must_use]
+    pub fn new(seed: u64, corruption: Corruption) -> Self {
+        Self {
+            rng: Rng(seed),
+            q: [[0.0, 0.0, 0.3], [0.2, -0.1, 0.0], [-0.2, 0.1, 0.5]].map(|v| quat::exp(&v)),
+            k: 0,
+            corruption,
+        }
+    }
+}
+
+impl Iterator for Lifting {
+    /// The measurement row and the true pose of every body.
+    type Item = (InputRow, [BodyPose; BODIES]);
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let k = self.k;
+        self.k += 1;
+        let (rng, q, corruption) = (&mut self.rng, &mut self.q, self.corruption);
         let t = k as f64 * PAPER_DT_S;
         let mut omega = [[0.0; 3]; BODIES];
         let mut z = [BodyPose {
@@ -98,15 +133,16 @@ pub fn lifting(steps: usize, seed: u64, corruption: Corruption) -> TrackingScena
                 orientation: zq,
             };
         }
-        rows.push(InputRow {
-            k: k as i64,
-            t_s: None,
-            omega_radps: omega,
-            z,
-        });
-        truth.push(true_poses);
+        Some((
+            InputRow {
+                k: k as i64,
+                t_s: None,
+                omega_radps: omega,
+                z,
+            },
+            true_poses,
+        ))
     }
-    TrackingScenario { rows, truth }
 }
 
 /// The rotation angle between two orientations, radians (sign and norm of `estimate`
