@@ -4,8 +4,13 @@
 //!
 //! A source sends an item for every frame it makes, before the frame leaves it; a frame the
 //! camera queue drops never asks for its item, so [`FeedReceiver::take`] skips items of
-//! older frames. The channel is unbounded because its sender runs ahead by at most the
-//! queues' capacity (a receiver that asks for every frame it gets keeps it short).
+//! older frames. The channel is unbounded, and short: the source is ahead of a receiver by
+//! the messages the pipeline holds between them (at most the queues' capacities) plus the
+//! frames the camera queue dropped since the receiver's last frame, which the next `take`
+//! discards. A bounded drop-oldest queue would need that total as its capacity, which
+//! depends on the configuration. Only a consumer that stops taking while the source runs on
+//! (a stalled stage in real time, its frames dropped at the camera) lets it grow, by the
+//! dropped frames' items, like the event log writer's unbounded channel.
 
 use std::sync::mpsc;
 

@@ -767,7 +767,8 @@ impl Summary {
         let pose = metrics.pose_latency.stats();
         let response = metrics.response.stats();
         let wall_s = facts.wall_s;
-        let update_rate_hz = (frames.saturating_sub(1)) as f64 / span;
+        // Assessed frames per sensor second; `None` before two frames span any time.
+        let measured_rate_hz = (span > 0.0).then(|| (frames.saturating_sub(1)) as f64 / span);
         Self {
             source: facts.source,
             seed: facts.seed,
@@ -785,16 +786,12 @@ impl Summary {
             } else {
                 0.0
             },
-            update_rate_hz: if span > 0.0 {
-                update_rate_hz
-            } else {
-                facts.rate_hz
-            },
+            update_rate_hz: measured_rate_hz.unwrap_or(facts.rate_hz),
             pose_latency: pose,
             response,
             capture_to_command: metrics.end_to_end.stats(),
             paper: PaperFigures {
-                update_rate_hz: if span > 0.0 { update_rate_hz } else { 0.0 },
+                update_rate_hz: measured_rate_hz.unwrap_or(0.0),
                 pose_latency_mean_s: pose.mean_ms / 1e3,
                 response_mean_s: response.mean_ms / 1e3,
                 grasp_accuracy_pct: grasp.accuracy * 100.0,

@@ -343,7 +343,6 @@ where
 {
     let config = &setup.config;
     let out_dir = config.run.out.clone();
-    std::fs::create_dir_all(&out_dir).map_err(|e| Error::io(&out_dir, e))?;
     let source_name = source.name();
     let perception_name = perception.name();
     let robot_name = robot.name();
@@ -353,9 +352,9 @@ where
     let wall0 = Instant::now();
     let failure = Arc::new(Failure(Mutex::new(None)));
 
-    // Every stage is made before any thread starts, so a bad setting fails the run before
-    // a frame is captured.
-    // The robot stage: the robot in its own thread, answering the decision stage's link.
+    // Every stage is made before its thread starts, so a bad setting fails the run before a
+    // frame is captured. The robot stage runs first: the decision stage asks the robot for
+    // its state when it is made.
     let (robot_link, robot, robot_queues) = robot_stage(robot);
     let rob = spawn_stage(
         "robot",
@@ -373,16 +372,19 @@ where
         setup.container_m,
         robot_link,
     )?;
+    let tracking = TrackingStage::new(&config.tracking)?;
+    let volumetric = VolumetricStage::new(&config.volumetric)?;
+    let owas = OwasStage::new(config.owas, config.fatigue, setup.layout, clock)?;
+    let action = ActionStage::new(setup.layout)?;
+    // The report directory and its event log come last: a stage that cannot be made leaves
+    // no empty report behind.
+    std::fs::create_dir_all(&out_dir).map_err(|e| Error::io(&out_dir, e))?;
     let recorder = Recorder::create(
         &out_dir,
         truth,
         config.volumetric.factor_cm3_per_kg,
         Arc::clone(&control),
     )?;
-    let tracking = TrackingStage::new(&config.tracking)?;
-    let volumetric = VolumetricStage::new(&config.volumetric)?;
-    let owas = OwasStage::new(config.owas, config.fatigue, setup.layout, clock)?;
-    let action = ActionStage::new(setup.layout)?;
 
     let cap = config.run.stage_queue;
     let (cam_tx, cam_rx) = queue("camera", config.run.camera_queue);
@@ -462,7 +464,7 @@ where
         a: owas_rx,
         b: action_rx,
     };
-    let decider = Decider::new(decision, mode, clock, setup.weight_limit_kg);
+    let decider = Decider::new(decision, mode, clock);
     let dec = spawn_stage("decision", decision_in, decider, rec_tx, f, c)?;
     let rec = spawn_stage("recorder", rec_rx, recorder, Nowhere, f, c)?;
 

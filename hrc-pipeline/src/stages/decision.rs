@@ -78,6 +78,7 @@ pub struct DecisionStage<R: Robot> {
     config: DecisionConfig,
     container_m: [f64; 3],
     home_m: [f64; 3],
+    weight_limit_kg: f64,
     command_seq: u64,
     last_human: Option<(f64, f64)>,
     input: Option<DecisionInput>,
@@ -152,6 +153,7 @@ impl<R: Robot> DecisionStage<R> {
             config: config.clone(),
             container_m,
             home_m,
+            weight_limit_kg,
             command_seq,
             last_human: None,
             input: None,
@@ -165,6 +167,11 @@ impl<R: Robot> DecisionStage<R> {
     /// Whether the robot was running a step at the last tick.
     pub fn robot_running(&self) -> bool {
         self.running
+    }
+
+    /// The tree's weight limit, kg.
+    pub fn weight_limit_kg(&self) -> f64 {
+        self.weight_limit_kg
     }
 
     /// Ticks so far.
@@ -404,7 +411,6 @@ pub struct Decider<R: Robot> {
     stage: DecisionStage<R>,
     mode: RunMode,
     clock: Clock,
-    weight_limit_kg: f64,
     tick_dt_s: f64,
     stale_after_s: f64,
     next_tick_s: Option<f64>,
@@ -415,14 +421,13 @@ pub struct Decider<R: Robot> {
 
 impl<R: Robot> Decider<R> {
     /// Runs `stage` in `mode`, stamping commands on `clock`.
-    pub fn new(stage: DecisionStage<R>, mode: RunMode, clock: Clock, weight_limit_kg: f64) -> Self {
+    pub fn new(stage: DecisionStage<R>, mode: RunMode, clock: Clock) -> Self {
         let tick_dt_s = 1.0 / stage.config.tick_hz;
         let stale_after_s = stage.config.stale_after_s;
         Self {
             stage,
             mode,
             clock,
-            weight_limit_kg,
             tick_dt_s,
             stale_after_s,
             next_tick_s: None,
@@ -491,7 +496,7 @@ impl<R: Robot + 'static> Stage for Decider<R> {
             .grasp
             .target
             .as_ref()
-            .is_some_and(|x| x.estimate.weight_kg <= self.weight_limit_kg);
+            .is_some_and(|x| x.estimate.weight_kg <= self.stage.weight_limit_kg());
         let holding = input.grasp.holding
             || matches!(
                 input.action,
